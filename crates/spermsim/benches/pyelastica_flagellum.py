@@ -10,11 +10,27 @@ Prints the wall time per simulated period and the forward speed |dCOM|/dt over p
 the same numbers as `cargo run --release --example pyelastica_peer` prints for spermsim's
 overdamped implicit rod on the same nondimensional filament.
 
-    python3 -m venv venv && ./venv/bin/pip install pyelastica
-    ./venv/bin/python crates/spermsim/benches/pyelastica_flagellum.py [periods [elements [dt]]]
+The peer's rod is a shearable, extensible Cosserat rod; spermsim's is an inextensible,
+unshearable (Kirchhoff) one. With a radius of 0.025 L and a bending length of a few radii the
+peer's Timoshenko shear compliance is not negligible here: it lowers the peer's speed by
+about 4.5 %. `--shear-factor F` multiplies the peer's shear/stretch stiffness matrix by F (the
+bending stiffness is unchanged) and so approaches the Kirchhoff rod of the same EI, drag and
+active moment; explicit stability then needs dt ≲ 1e-4 T / sqrt(F) (F = 30: dt = 1e-5 T).
+
+With `--spermsim` (default: target/release/examples/pyelastica_peer, built by
+`cargo build --release -p spermsim --example pyelastica_peer`) it also runs spermsim on the
+same filament right after the peer, in the same run, and prints the wall-time ratio and the
+speed difference.
+
+    python3 -m venv venv && ./venv/bin/pip install pyelastica==1.0.0
+    ./venv/bin/python crates/spermsim/benches/pyelastica_flagellum.py \
+        [--periods 10] [--elements 50] [--dt 1e-4] [--shear-factor 1] [--rtol 1e-4]
 """
 
-import sys
+import argparse
+import os
+import re
+import subprocess
 import time
 
 import numpy as np
@@ -27,7 +43,7 @@ class FlagellumSimulator(
     pass
 
 
-def build(dt, com_log, stretch, n_elem=50):
+def build(dt, com_log, strain, n_elem=50, shear_factor=1.0):
     sim = FlagellumSimulator()
     length, radius = 1.0, 0.025
     density, youngs = 1000.0, 1e7
@@ -43,6 +59,8 @@ def build(dt, com_log, stretch, n_elem=50):
         youngs_modulus=youngs,
         shear_modulus=youngs / (1.0 + 0.5),
     )
+    # Shear (rows 0, 1) and stretch (row 2) stiffness; the bend matrix is left alone.
+    rod.shear_matrix *= shear_factor
     sim.append(rod)
     period = 1.0
     sim.add_forcing_to(rod).using(
@@ -71,24 +89,47 @@ def build(dt, com_log, stretch, n_elem=50):
             if current_step % self.every == 0:
                 com_log.append((time, system.compute_position_center_of_mass().copy()))
             if current_step % 100 == 0:
-                strain = np.abs(system.lengths / system.rest_lengths - 1.0).max()
-                stretch.append(strain)
+                sigma = system.sigma  # (shear 1, shear 2, stretch) per element
+                strain.append(
+                    (np.hypot(sigma[0], sigma[1]).max(), np.abs(sigma[2]).max())
+                )
 
     sim.collect_diagnostics(rod).using(Com, every=int(round(0.5 / dt)))
     sim.finalize()
     return sim
 
 
+def run_spermsim(binary, rtol, n_elem):
+    """spermsim's side of the benchmark: (wall s per period, forward speed L/T, output)."""
+    out = subprocess.run(
+        [binary, str(rtol), str(n_elem)], capture_output=True, text=True, check=True
+    ).stdout
+    m = re.search(r"= ([0-9.eE+-]+) s per period; forward speed ([0-9.eE+-]+) L/T", out)
+    if m is None:
+        raise RuntimeError(f"unexpected spermsim output: {out!r}")
+    return float(m.group(1)), float(m.group(2)), out.strip().splitlines()[-1]
+
+
 def main():
-    periods = int(sys.argv[1]) if len(sys.argv) > 1 else 10
-    n_elem = int(sys.argv[2]) if len(sys.argv) > 2 else 50
-    dt = float(sys.argv[3]) if len(sys.argv) > 3 else 1e-4
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--periods", type=int, default=10)
+    ap.add_argument("--elements", type=int, default=50)
+    ap.add_argument("--dt", type=float, default=1e-4, help="time step (periods)")
+    ap.add_argument("--shear-factor", type=float, default=1.0)
+    ap.add_argument("--rtol", type=float, default=1e-4, help="spermsim's BDF2 tolerance")
+    ap.add_argument(
+        "--spermsim",
+        default="target/release/examples/pyelastica_peer",
+        help="spermsim's example binary ('' to skip)",
+    )
+    args = ap.parse_args()
+    periods, n_elem, dt = args.periods, args.elements, args.dt
     com = []
-    stretch = []
-    sim = build(dt, com, stretch, n_elem)
+    strain = []
+    sim = build(dt, com, strain, n_elem, args.shear_factor)
     stepper = ea.PositionVerlet()
     # Warm-up (numba JIT compilation) on a throw-away copy, not timed.
-    warm = build(dt, [], [], n_elem)
+    warm = build(dt, [], [], n_elem, args.shear_factor)
     t = 0.0
     for _ in range(200):
         t = stepper.step(warm, t, dt)
@@ -103,11 +144,23 @@ def main():
     speed = float("nan")
     if a is not None and b is not None:
         speed = float(np.linalg.norm(b - a) / 2.0)
+    shear = max(s for s, _ in strain)
+    stretch = max(e for _, e in strain)
     print(
         f"pyelastica: {periods} periods in {wall:.2f} s wall = {wall / periods:.3f} s per period; "
-        f"forward speed {speed:.6f} L/T (dt = {dt:g} T, {n_elem} elements, {steps} steps); "
-        f"largest element strain {max(stretch):.2e} (the peer's rod is extensible)"
+        f"forward speed {speed:.6f} L/T (dt = {dt:g} T, {n_elem} elements, {steps} steps, "
+        f"shear factor {args.shear_factor:g}); largest shear strain {shear:.2e}, "
+        f"stretch {stretch:.2e}"
     )
+    if args.spermsim and os.path.exists(args.spermsim):
+        own_wall, own_speed, line = run_spermsim(args.spermsim, args.rtol, n_elem)
+        print(line)
+        print(
+            f"same run: spermsim takes {wall / periods / own_wall:.0f}x less wall time per "
+            f"period; speeds differ by {100.0 * (own_speed / speed - 1.0):+.2f} %"
+        )
+    elif args.spermsim:
+        print(f"(spermsim binary {args.spermsim} not found: build it to compare in the same run)")
 
 
 if __name__ == "__main__":

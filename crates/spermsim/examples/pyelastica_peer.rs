@@ -8,8 +8,13 @@
 //! C_T = C_N/2, μ = ρL²/(T Re) = 1e4 (Re = 1e-4, ρ = 1, T = 1); same activation: the muscle
 //! torque β(σ) sin(2πt/T − 2πσ/λ), β the cubic B-spline of (0, 17.4, 48.5, 5.4, 14.7, 0),
 //! λ = 0.38, ramped up over the first period ([`Dynein::MuscleTorque`]). Not modelled: the
-//! peer's rod inertia (density 1000; its inertial time m/C_N ≈ 6e-5 T), shear and stretch
-//! (E/G and the radius make them ~1e-4 effects) and its numerical damping (0.625/T, ≪ C_N/m).
+//! peer's rod inertia (density 1000; its inertial time m/C_N ≈ 6e-5 T), its numerical damping
+//! (0.625/T, ≪ C_N/m), and its shear and stretch: spermsim's rod is Kirchhoff. The peer's
+//! shear is *not* negligible on this workload (r = 0.025 L against a bending length L/Sp ≈
+//! 0.06 L; largest shear strain 2.4 %): it lowers the peer's speed from 0.01407 L/T (its
+//! Kirchhoff limit, `--shear-factor` → ∞) to 0.01342 L/T. Against the Kirchhoff limit spermsim
+//! agrees to 0.3 % converged and 2.4 % at the default rtol 1e-4 (docs/mechanics.md, "PyElastica
+//! peer benchmark").
 //!
 //! Prints the wall time per simulated period and the forward speed |ΔCOM|/Δt over periods
 //! 8–10 (the script prints the same). `cargo run --release --example pyelastica_peer [-- rtol [segments]]`
