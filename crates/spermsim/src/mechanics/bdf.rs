@@ -13,7 +13,9 @@
 //! * **Newton**: on Φ(y) = F(t, y, (y − ψ)/(γh)); the Jacobian is formed by forward finite
 //!   differences (n residual evaluations, O(n²) for the O(n) rod residual), factorised by faer's
 //!   partial-pivoting LU and reused over steps until γh changes by > 30 % or Newton converges
-//!   slowly (modified Newton, as in DASSL/CVODE).
+//!   slowly (modified Newton, as in DASSL/CVODE). Newton iterates until its estimated
+//!   remaining error is below [`NEWTON_TOL`] of the error tolerance, so the error test sees the
+//!   solution of the implicit step, not a partial Newton iterate.
 //! * **Error control**: the corrector is compared with the quadratic extrapolation of the last
 //!   three points (linear extrapolation with the consistent derivative during the Euler
 //!   start-up). The local error is estimated as r/(C_p − r)·(y_c − y_p), where C_p = h(h+h₁)(h+h₁+h₂)/6
@@ -77,6 +79,11 @@ pub struct BdfStats {
     /// Residual evaluations.
     pub residuals: usize,
 }
+
+/// Newton stops when its remaining error — the last correction, times rate/(1 − rate) once
+/// the contraction rate is known — is below this fraction of the local-error tolerance
+/// (weighted RMS norm; CVODE's `nlscoef`, Hindmarsh et al. 2005, ACM TOMS 31:363).
+pub const NEWTON_TOL: f64 = 0.1;
 
 /// The BDF2 stepper and its history.
 pub struct Bdf2 {
@@ -310,8 +317,12 @@ impl Bdf2 {
                     y[i] += dy[i];
                 }
                 let nrm = wrms(&dy);
+                // The contraction rate is unknown on the first iteration (prev = ∞): there only
+                // the size of the correction itself can show convergence.
                 let rate = nrm / prev;
-                if nrm < 1e-3 || (rate < 0.9 && rate / (1.0 - rate) * nrm < 1e-3) {
+                if nrm < NEWTON_TOL
+                    || (prev.is_finite() && rate < 0.9 && rate / (1.0 - rate) * nrm < NEWTON_TOL)
+                {
                     converged = true;
                     break;
                 }
