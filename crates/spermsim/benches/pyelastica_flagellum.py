@@ -24,7 +24,8 @@ speed difference.
 
     python3 -m venv venv && ./venv/bin/pip install pyelastica==1.0.0
     ./venv/bin/python crates/spermsim/benches/pyelastica_flagellum.py \
-        [--periods 10] [--elements 50] [--dt 1e-4] [--shear-factor 1] [--rtol 1e-4]
+        [--periods 10] [--elements 50] [--dt 1e-4] [--shear-factor 1] [--rtol 1e-4] \\
+        [--max-step 1e-2]
 """
 
 import argparse
@@ -99,10 +100,13 @@ def build(dt, com_log, strain, n_elem=50, shear_factor=1.0):
     return sim
 
 
-def run_spermsim(binary, rtol, n_elem):
+def run_spermsim(binary, rtol, n_elem, max_step):
     """spermsim's side of the benchmark: (wall s per period, forward speed L/T, output)."""
     out = subprocess.run(
-        [binary, str(rtol), str(n_elem)], capture_output=True, text=True, check=True
+        [binary, str(rtol), str(n_elem), str(max_step)],
+        capture_output=True,
+        text=True,
+        check=True,
     ).stdout
     m = re.search(r"= ([0-9.eE+-]+) s per period; forward speed ([0-9.eE+-]+) L/T", out)
     if m is None:
@@ -117,6 +121,7 @@ def main():
     ap.add_argument("--dt", type=float, default=1e-4, help="time step (periods)")
     ap.add_argument("--shear-factor", type=float, default=1.0)
     ap.add_argument("--rtol", type=float, default=1e-4, help="spermsim's BDF2 tolerance")
+    ap.add_argument("--max-step", type=float, default=1e-2, help="spermsim's largest step (T)")
     ap.add_argument(
         "--spermsim",
         default="target/release/examples/pyelastica_peer",
@@ -153,7 +158,7 @@ def main():
         f"stretch {stretch:.2e}"
     )
     if args.spermsim and os.path.exists(args.spermsim):
-        own_wall, own_speed, line = run_spermsim(args.spermsim, args.rtol, n_elem)
+        own_wall, own_speed, line = run_spermsim(args.spermsim, args.rtol, n_elem, args.max_step)
         print(line)
         print(
             f"same run: spermsim takes {wall / periods / own_wall:.0f}x less wall time per "

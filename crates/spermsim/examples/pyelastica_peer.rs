@@ -17,7 +17,8 @@
 //! peer benchmark").
 //!
 //! Prints the wall time per simulated period and the forward speed |ΔCOM|/Δt over periods
-//! 8–10 (the script prints the same). `cargo run --release --example pyelastica_peer [-- rtol [segments]]`
+//! 8–10 (the script prints the same). `cargo run --release --example pyelastica_peer [-- rtol
+//! [segments [max_step]]]` (defaults 1e-4, 50, 1e-2 T).
 
 use spermsim::mechanics::{Base, Drag, Dynein, Filament, RodConfig, Simulation, StepOptions};
 use std::f64::consts::PI;
@@ -42,6 +43,10 @@ fn main() -> spermsim::Result<()> {
         .nth(2)
         .and_then(|s| s.parse().ok())
         .unwrap_or(50);
+    let max_step: f64 = std::env::args()
+        .nth(3)
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(1e-2);
     let (l, r, e, mu): (f64, f64, f64, f64) = (1.0, 0.025, 1e7, 1e4);
     let ei = e * PI * r.powi(4) / 4.0;
     let cn = 4.0 * PI * mu / (l / r).ln();
@@ -67,7 +72,7 @@ fn main() -> spermsim::Result<()> {
     let opts = StepOptions {
         rtol,
         atol: rtol * 0.1,
-        max_step_s: 1e-2,
+        max_step_s: max_step,
         initial_step_s: 1e-6,
     };
     let clock = Instant::now();
@@ -80,7 +85,7 @@ fn main() -> spermsim::Result<()> {
     let speed = (c10[0] - c8[0]).hypot(c10[1] - c8[1]) / 2.0;
     println!(
         "spermsim: 10 periods in {wall:.4} s wall = {:.2e} s per period; forward speed {speed:.6} L/T \
-         (rtol {rtol:e}, N = {n}, {} steps)",
+         (rtol {rtol:e}, max step {max_step:e} T, N = {n}, {} steps)",
         wall / 10.0,
         sim.stats().steps
     );
