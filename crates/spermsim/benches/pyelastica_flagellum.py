@@ -24,7 +24,7 @@ speed difference.
 
     python3 -m venv venv && ./venv/bin/pip install pyelastica==1.0.0
     ./venv/bin/python crates/spermsim/benches/pyelastica_flagellum.py \
-        [--periods 10] [--elements 50] [--dt 1e-4] [--shear-factor 1] [--rtol 1e-4] \\
+        [--periods 10] [--elements 50] [--dt 1e-4] [--shear-factor 1] [--rtol 1e-4] \
         [--max-step 1e-2]
 """
 
