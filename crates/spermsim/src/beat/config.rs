@@ -86,7 +86,7 @@ pub fn build_model_with(
         BeatConfig::PlanarWave(p) => Box::new(PlanarWave::new(p, len, base)?),
         BeatConfig::HelicalWave(p) => Box::new(HelicalWave::new(p, len, base)?),
         BeatConfig::ActivatedWave(p) => Box::new(ActivatedWave::new(p, len, base)?),
-        BeatConfig::Elastohydrodynamic(p) => Box::new(p.build(cell, ctx)?),
+        BeatConfig::Elastohydrodynamic(p) => p.build_model(cell, ctx)?,
         BeatConfig::WaveformCsv(_) => {
             return Err(Error::Unsupported(
                 "a waveform_csv beat is built from the parsed file (MeasuredWaveform::from_rows)"

@@ -16,19 +16,29 @@
 //! segments = 100                 # N
 //! settle_s = 0.5                 # run this long before measuring the period
 //! samples_per_period = 64        # snapshots of the emergent period
+//! # rod = "3d" (default "planar"; needs control = "prescribed"): the bending plane
+//! # plane_angle_rad = 0.0         # θ₀
+//! # plane_twist_rad_per_um = 0.0  # q, twist of the bending plane along s
+//! # plane_rotation_hz = 0.0       # f_r, roll of the bending plane in time
 //! ```
+//!
+//! `rod = "3d"` runs the 3D rod ([`super::rod3d`]) instead and exposes
+//! [`super::EmergentBeat3d`] (docs: [`super::emergent3d`]); `rod = "planar"` is the planar rod,
+//! bit for bit as before the key existed.
 //!
 //! Why a separate build step: the rod is run free swimming, head attached (so the head's load
 //! shapes the beat), to its limit cycle; one period of its head-frame shape then becomes an
 //! ordinary periodic [`crate::beat::BeatModel`] ([`super::EmergentBeat`]).
 
+use super::emergent3d::{common_periods, limit_cycle_3d, EmergentBeat3d, MAX_COMMON_PERIODS};
+use super::rod3d::{Base3d, BendingPlane, HeadDrag3d, Rod3dConfig};
 use super::{
     limit_cycle, CycleOptions, Dynein, EmergentBeat, HeadDrag, RodConfig,
     DEFAULT_CURVATURE_CONTROL, DEFAULT_TRAVELLING,
 };
-use crate::beat::flagellum_base;
+use crate::beat::{flagellum_base, BeatModel};
 use crate::error::{Error, Result};
-use crate::hydro::Resistance;
+use crate::hydro::{head_resistance, Resistance, StokesletParams};
 use crate::CellParams;
 use serde::{Deserialize, Serialize};
 
@@ -41,6 +51,25 @@ pub enum Control {
     /// Curvature-controlled switching: frequency and wave self-organise.
     #[default]
     Curvature,
+}
+
+/// Which rod runs the beat.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+pub enum RodKind {
+    /// The planar rod ([`super::Simulation`]): the beat stays in the head's x–y plane.
+    #[default]
+    #[serde(rename = "planar")]
+    Planar,
+    /// The 3D rod ([`super::rod3d::Simulation3d`]) with a [`BendingPlane`]; prescribed
+    /// control only.
+    #[serde(rename = "3d")]
+    ThreeD,
+}
+
+impl RodKind {
+    fn is_planar(&self) -> bool {
+        *self == RodKind::Planar
+    }
 }
 
 /// Parameters of the elastohydrodynamic beat (TOML keys; µm-based units as the other beats).
@@ -66,8 +95,23 @@ pub struct ElastohydrodynamicParams {
     pub segments: usize,
     /// Time run before the period is measured (s).
     pub settle_s: f64,
-    /// Snapshots of the emergent period.
+    /// Snapshots of the emergent period (per dynein period for `rod = "3d"`).
     pub samples_per_period: usize,
+    /// Which rod: `"planar"` (default) or `"3d"`.
+    #[serde(skip_serializing_if = "RodKind::is_planar")]
+    pub rod: RodKind,
+    /// θ₀, angle of the bending plane at the base from the head's x–y plane (rad), `rod = "3d"`
+    /// only; default 0.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub plane_angle_rad: Option<f64>,
+    /// q, twist of the bending plane along the flagellum (rad/µm), `rod = "3d"` only; default 0.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub plane_twist_rad_per_um: Option<f64>,
+    /// f_r, rotation rate of the bending plane relative to the head (Hz), `rod = "3d"` only;
+    /// default 0. n·f_r/frequency_hz must be an integer for some n ≤ 8 (the shape then repeats
+    /// after n beat periods).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub plane_rotation_hz: Option<f64>,
 }
 
 impl Default for ElastohydrodynamicParams {
@@ -83,6 +127,10 @@ impl Default for ElastohydrodynamicParams {
             segments: 100,
             settle_s: 0.5,
             samples_per_period: 64,
+            rod: RodKind::Planar,
+            plane_angle_rad: None,
+            plane_twist_rad_per_um: None,
+            plane_rotation_hz: None,
         }
     }
 }
@@ -122,6 +170,7 @@ impl ElastohydrodynamicParams {
     /// The dynein of these parameters (SI), validated; keys of the other control mode are
     /// errors naming the key.
     pub fn dynein(&self) -> Result<Dynein> {
+        self.check_rod_keys()?;
         let only = |field: &str, given: bool, mode: &str| -> Result<()> {
             if given {
                 Err(Error::param(
@@ -231,8 +280,147 @@ impl ElastohydrodynamicParams {
         RodConfig::for_cell(cell, self.segments, mu, head, self.dynein()?)
     }
 
-    /// Run the rod to its limit cycle and return one period as a beat model.
+    /// The bending-plane keys belong to `rod = "3d"`, and the 3D rod has no curvature control:
+    /// errors name the key.
+    fn check_rod_keys(&self) -> Result<()> {
+        match self.rod {
+            RodKind::Planar => {
+                for (field, v) in [
+                    ("plane_angle_rad", self.plane_angle_rad),
+                    ("plane_twist_rad_per_um", self.plane_twist_rad_per_um),
+                    ("plane_rotation_hz", self.plane_rotation_hz),
+                ] {
+                    if v.is_some() {
+                        return Err(Error::param(
+                            format!("beat.{field}"),
+                            "given",
+                            "only for rod = \"3d\"",
+                        ));
+                    }
+                }
+                Ok(())
+            }
+            RodKind::ThreeD => match self.control {
+                Control::Prescribed => Ok(()),
+                Control::Curvature => Err(Error::param(
+                    "beat.rod",
+                    "3d",
+                    "the 3D rod has no curvature control: set control = \"prescribed\"",
+                )),
+            },
+        }
+    }
+
+    /// The bending plane of `rod = "3d"` (SI), validated: finite values, and a rotation rate
+    /// whose body-frame shape is periodic ([`common_periods`]).
+    pub fn plane(&self) -> Result<BendingPlane> {
+        self.check_rod_keys()?;
+        let finite = |field: &str, v: Option<f64>| -> Result<f64> {
+            match v {
+                None => Ok(0.0),
+                Some(x) if x.is_finite() => Ok(x),
+                Some(x) => Err(Error::param(format!("beat.{field}"), x, "must be finite")),
+            }
+        };
+        let plane = BendingPlane {
+            angle_rad: finite("plane_angle_rad", self.plane_angle_rad)?,
+            twist_rad_per_m: finite("plane_twist_rad_per_um", self.plane_twist_rad_per_um)? * 1e6,
+            rotation_hz: finite("plane_rotation_hz", self.plane_rotation_hz)?,
+        };
+        if let Dynein::Travelling { frequency_hz, .. } = self.dynein()? {
+            if common_periods(frequency_hz, plane.rotation_hz).is_none() {
+                return Err(Error::param(
+                    "beat.plane_rotation_hz",
+                    plane.rotation_hz,
+                    format!(
+                        "the head-frame shape is periodic only when n × plane_rotation_hz / \
+                         frequency_hz ({frequency_hz}) is an integer for some n ≤ \
+                         {MAX_COMMON_PERIODS}"
+                    ),
+                ));
+            }
+        }
+        Ok(plane)
+    }
+
+    /// The free-swimming 3D rod of `cell` (`rod = "3d"`) in the context's fluid with its head
+    /// (the full 6×6 resistance).
+    pub fn rod_3d(&self, cell: &CellParams, ctx: &BeatContext) -> Result<Rod3dConfig> {
+        if self.rod != RodKind::ThreeD {
+            return Err(Error::param(
+                "beat.rod",
+                "planar",
+                "the 3D rod needs rod = \"3d\"",
+            ));
+        }
+        let plane = self.plane()?;
+        if !(8..=2000).contains(&self.segments) {
+            return Err(Error::param(
+                "beat.segments",
+                self.segments,
+                "between 8 and 2000 segments",
+            ));
+        }
+        let mu = check("fluid.viscosity_pa_s", ctx.viscosity_pa_s)?;
+        let r = match &ctx.head_resistance {
+            Some(r) => *r,
+            None => head_resistance(&cell.head, &StokesletParams::default(), mu)?.resistance,
+        };
+        let planar = RodConfig::for_cell(
+            cell,
+            self.segments,
+            mu,
+            HeadDrag::for_cell(cell, &r)?,
+            self.dynein()?,
+        )?;
+        // The centroid of a head that is symmetric about its long axis comes from a surface
+        // mesh ~1e-23 m off that axis; the stepper's error control amplifies such a seed into
+        // out-of-plane motion at the tolerance level (6e-5 L at rtol 1e-4, docs/mechanics.md),
+        // so offsets below 1e-6 of the head length are roundoff and are put on the axis.
+        let mut head = HeadDrag3d::for_cell(cell, &r)?;
+        let tiny = 1e-6 * cell.head.length_um * 1e-6;
+        for c in &mut head.centroid_m[1..] {
+            if c.abs() < tiny {
+                *c = 0.0;
+            }
+        }
+        Ok(Rod3dConfig {
+            filament: planar.filament,
+            base: Base3d::Free(head),
+            dynein: planar.dynein,
+            plane,
+        })
+    }
+
+    /// `rod = "3d"`: run the 3D rod to its periodic regime and return one period as a beat
+    /// model ([`limit_cycle_3d`], [`EmergentBeat3d`]), started from
+    /// [`initial_perturbation_3d`].
+    pub fn build_3d(&self, cell: &CellParams, ctx: &BeatContext) -> Result<EmergentBeat3d> {
+        let rod = self.rod_3d(cell, ctx)?;
+        let opts = self.cycle_options()?;
+        let cycle = limit_cycle_3d(&rod, &initial_perturbation_3d(self.segments), &opts)?;
+        EmergentBeat3d::new(&cycle, flagellum_base(cell)?)
+    }
+
+    /// The beat of these parameters, planar or 3D by `rod`.
+    pub fn build_model(&self, cell: &CellParams, ctx: &BeatContext) -> Result<Box<dyn BeatModel>> {
+        Ok(match self.rod {
+            RodKind::Planar => Box::new(self.build(cell, ctx)?),
+            RodKind::ThreeD => Box::new(self.build_3d(cell, ctx)?),
+        })
+    }
+
+    /// Run the planar rod to its limit cycle and return one period as a beat model
+    /// (`rod = "planar"`; [`Self::build_model`] dispatches on `rod`).
     pub fn build(&self, cell: &CellParams, ctx: &BeatContext) -> Result<EmergentBeat> {
+        if self.rod != RodKind::Planar {
+            return Err(Error::param(
+                "beat.rod",
+                "3d",
+                "the planar beat needs rod = \"planar\" (build_model dispatches)",
+            ));
+        }
+        self.check_rod_keys()?;
         let rod = self.rod(cell, ctx)?;
         let opts = self.cycle_options()?;
         let (angles, activity) = initial_perturbation(self.segments);
@@ -250,4 +438,13 @@ pub fn initial_perturbation(n: usize) -> (Vec<f64>, Vec<f64>) {
             .collect(),
         (0..n).map(|k| if k < n / 2 { 0.9 } else { 0.1 }).collect(),
     )
+}
+
+/// [`initial_perturbation`] as joint bends of the 3D rod: b_j = ψ_j − ψ_{j−1} (ψ_{−1} = 0)
+/// about d2, so the start is the planar rod's, in the head's x–y plane.
+pub fn initial_perturbation_3d(n: usize) -> Vec<[f64; 2]> {
+    let (psi, _) = initial_perturbation(n);
+    (0..n)
+        .map(|j| [0.0, psi[j] - if j == 0 { 0.0 } else { psi[j - 1] }])
+        .collect()
 }

@@ -186,7 +186,7 @@ struct Eval {
 
 /// The coefficients of exp(φ̂) = I + A φ̂ + B φ̂² and of the left Jacobian of SO(3),
 /// J_l(φ) = I + B φ̂ + C φ̂²: A = sin θ/θ, B = (1 − cos θ)/θ², C = (θ − sin θ)/θ³, from θ².
-fn so3_coefficients(th2: f64) -> (f64, f64, f64) {
+pub(super) fn so3_coefficients(th2: f64) -> (f64, f64, f64) {
     if th2 < 0.25 {
         // Taylor series in θ² to θ¹²: truncation error < 1e-16 for θ < ½ (the joint bends
         // here are ≲ 0.1 rad), no trigonometry.
