@@ -151,15 +151,7 @@ pub fn load_model(cell: &CellParams, beat: Option<&Path>) -> Result<Box<dyn Beat
             MeasuredWaveform::from_rows(&rows, period).map_err(|e| lib_err(path, e))?,
         ));
     }
-    let text = std::fs::read_to_string(path)
-        .with_context(|| format!("cannot read beat file {}", path.display()))?;
-    let file: BeatFile = parse_toml(&text, path).map_err(|e| locate_unknown_field(e, &text))?;
-    let config = file.beat.ok_or_else(|| {
-        anyhow!(
-            "{}: no [beat] table (expected e.g. `[beat]` / `model = \"switch_point\"`)",
-            path.display()
-        )
-    })?;
+    let config = read_beat_config(path)?;
     match &config {
         BeatConfig::WaveformCsv(w) => {
             let csv = path.parent().unwrap_or(Path::new(".")).join(&w.path);
@@ -170,6 +162,19 @@ pub fn load_model(cell: &CellParams, beat: Option<&Path>) -> Result<Box<dyn Beat
         }
         _ => build_model(cell, &config).map_err(|e| lib_err(path, e)),
     }
+}
+
+/// The `[beat]` table of a TOML beat file, parse errors as one line naming the file and line.
+pub fn read_beat_config(path: &Path) -> Result<BeatConfig> {
+    let text = std::fs::read_to_string(path)
+        .with_context(|| format!("cannot read beat file {}", path.display()))?;
+    let file: BeatFile = parse_toml(&text, path).map_err(|e| locate_unknown_field(e, &text))?;
+    file.beat.ok_or_else(|| {
+        anyhow!(
+            "{}: no [beat] table (expected e.g. `[beat]` / `model = \"switch_point\"`)",
+            path.display()
+        )
+    })
 }
 
 /// serde reports an unknown key of the internally tagged `[beat]` table at the table's start;

@@ -66,6 +66,11 @@ pub struct Args {
     /// The beat.
     #[arg(long, value_enum, default_value_t = BeatArg::SwitchPoint)]
     pub beat: BeatArg,
+    /// With `--beat elastohydrodynamic`: the `[beat]` table (model = "elastohydrodynamic") of
+    /// this TOML file instead of the calibrated planar defaults, e.g. `rod = "3d"` for the 3D
+    /// emergent beat (docs/config.md).
+    #[arg(long)]
+    pub beat_file: Option<PathBuf>,
     /// Duration of the free-swimming runs (s; the paper: 17).
     #[arg(long, default_value_t = 17.0, allow_negative_numbers = true)]
     pub duration_s: f64,
@@ -158,9 +163,23 @@ pub fn config_from_args(a: &Args) -> Result<StudyConfig> {
         HydroArg::Rft => HydroChoice::Rft,
         HydroArg::Stokeslet => HydroChoice::Stokeslet,
     };
-    cfg.model.beat = match a.beat {
-        BeatArg::SwitchPoint => BeatConfig::default(),
-        BeatArg::Elastohydrodynamic => spermsim::beat::elastohydrodynamic_default(),
+    cfg.model.beat = match (a.beat, &a.beat_file) {
+        (BeatArg::SwitchPoint, None) => BeatConfig::default(),
+        (BeatArg::Elastohydrodynamic, None) => spermsim::beat::elastohydrodynamic_default(),
+        (BeatArg::SwitchPoint, Some(_)) => {
+            bail!("--beat-file: only with --beat elastohydrodynamic")
+        }
+        (BeatArg::Elastohydrodynamic, Some(path)) => {
+            let c = crate::commands::beat::read_beat_config(path)?;
+            if !matches!(c, BeatConfig::Elastohydrodynamic(_)) {
+                bail!(
+                    "--beat-file {}: the [beat] table needs model = \"elastohydrodynamic\" \
+                     (the study's beat is --beat elastohydrodynamic)",
+                    path.display()
+                );
+            }
+            c
+        }
     };
     cfg.load_response = (a.load_response || a.beat == BeatArg::Elastohydrodynamic)
         .then(|| vec![1.0, 2.0, 5.0, 10.0]);

@@ -1,0 +1,139 @@
+//! `[beat] model = "elastohydrodynamic"` with `rod = "3d"` through `spermsim beat`, `run` and
+//! `study --beat elastohydrodynamic --beat-file`.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_spermsim"))
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("spermsim-ehd3d-test-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn json(path: &Path) -> serde_json::Value {
+    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
+}
+
+/// The 3D rod, prescribed switch at 12 Hz, bending plane twisting once along the tail.
+const BEAT_3D: &str = "[beat]\nmodel = \"elastohydrodynamic\"\ncontrol = \"prescribed\"\n\
+                       frequency_hz = 12.0\nrod = \"3d\"\nplane_twist_rad_per_um = 0.1\n\
+                       segments = 50\nsettle_s = 0.2\n";
+
+fn beat(dir: &Path, table: &str) -> Output {
+    let cfg = dir.join("beat.toml");
+    std::fs::write(&cfg, table).unwrap();
+    bin()
+        .args(["beat", "--preset", "normal", "--beat"])
+        .arg(&cfg)
+        .arg("--out")
+        .arg(dir.join("out"))
+        .args(["--snapshots", "64"])
+        .output()
+        .unwrap()
+}
+
+#[test]
+fn beat_command_builds_the_3d_emergent_beat() {
+    let d = scratch("beat");
+    let o = beat(&d, BEAT_3D);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    println!("{stdout}");
+    assert!(stdout.contains("f = 12.000 Hz"), "{stdout}");
+    let r = json(&d.join("out/beat.json"));
+    assert_eq!(r["model"], "elastohydrodynamic");
+    let f = r["beat_frequency_hz"].as_f64().unwrap();
+    assert!((f - 12.0).abs() < 1e-6, "{f}");
+    // rod = "3d" keeps the default curvature control: one line naming beat.rod.
+    let o = beat(&d, "[beat]\nmodel = \"elastohydrodynamic\"\nrod = \"3d\"\n");
+    assert!(!o.status.success());
+    let e = String::from_utf8_lossy(&o.stderr).to_string();
+    assert_eq!(e.trim_end().lines().count(), 1, "{e}");
+    assert!(e.contains("beat.rod") && !e.contains("panicked"), "{e}");
+    // A bending-plane key on the planar rod, and an unknown key: named.
+    for (table, key) in [
+        (
+            "[beat]\nmodel = \"elastohydrodynamic\"\ncontrol = \"prescribed\"\nplane_rotation_hz = 3.0\n",
+            "beat.plane_rotation_hz",
+        ),
+        (
+            "[beat]\nmodel = \"elastohydrodynamic\"\nrod = \"3d\"\nplane_roll = 3.0\n",
+            "plane_roll",
+        ),
+    ] {
+        let o = beat(&d, table);
+        assert!(!o.status.success());
+        let e = String::from_utf8_lossy(&o.stderr).to_string();
+        assert_eq!(e.trim_end().lines().count(), 1, "{e}");
+        assert!(e.contains(key) && !e.contains("panicked"), "{e}");
+    }
+    let _ = std::fs::remove_dir_all(&d);
+}
+
+#[test]
+fn run_and_study_swim_with_the_3d_emergent_beat() {
+    let d = scratch("run");
+    let cfg = d.join("run.toml");
+    std::fs::write(
+        &cfg,
+        format!(
+            "[cell]\npreset = \"A\"\n[run]\nduration_s = 0.25\nsteps_per_period = 40\n\
+             [output]\nfigures = false\ngif = false\n{BEAT_3D}"
+        ),
+    )
+    .unwrap();
+    let o = bin()
+        .args(["run", cfg.to_str().unwrap(), "--out"])
+        .arg(d.join("out"))
+        .arg("--quiet")
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let m = &json(&d.join("out/summary.json"))["measures"];
+    println!("run: {m}");
+    assert!((m["beat_frequency_hz"].as_f64().unwrap() - 12.0).abs() < 1e-6);
+    assert!(m["linear_velocity_um_s"].as_f64().unwrap() > 5.0);
+
+    // The study: --beat-file switches its elastohydrodynamic beat to the 3D rod.
+    let beat_file = d.join("beat3d.toml");
+    std::fs::write(&beat_file, BEAT_3D).unwrap();
+    let study = |extra: &[&str]| {
+        bin()
+            .args(["study", "--cells", "A", "--duration-s", "0.5"])
+            .args([
+                "--predict-minutes",
+                "0.1",
+                "--population",
+                "0",
+                "--direct",
+                "none",
+            ])
+            .args(extra)
+            .arg("--beat-file")
+            .arg(&beat_file)
+            .args(["--no-videos", "--quiet", "--out"])
+            .arg(d.join("st"))
+            .output()
+            .unwrap()
+    };
+    let o = study(&["--beat", "elastohydrodynamic"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let s = json(&d.join("st/summary.json"));
+    assert_eq!(s["config"]["beat"]["rod"], "3d");
+    let f = s["models"][0]["beat"]["beat_frequency_hz"]
+        .as_f64()
+        .unwrap();
+    assert!((f - 12.0).abs() < 1e-6, "{f}");
+    // Without --beat elastohydrodynamic the file is refused, one line naming the option.
+    let o = study(&[]);
+    assert!(!o.status.success());
+    let e = String::from_utf8_lossy(&o.stderr).to_string();
+    assert_eq!(e.trim_end().lines().count(), 1, "{e}");
+    assert!(e.contains("--beat-file"), "{e}");
+    let _ = std::fs::remove_dir_all(&d);
+}
