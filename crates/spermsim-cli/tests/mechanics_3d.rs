@@ -1,8 +1,18 @@
 //! `[beat] model = "elastohydrodynamic"` with `rod = "3d"` through `spermsim beat`, `run` and
-//! `study --beat elastohydrodynamic --beat-file`.
+//! `study --beat elastohydrodynamic --beat-file` (arguments and pipeline).
 
+use clap::Parser;
+use spermsim::beat::BeatConfig;
+use spermsim::mechanics::RodKind;
+use spermsim_cli::commands::study;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
+
+#[derive(Parser)]
+struct Cli {
+    #[command(flatten)]
+    args: study::Args,
+}
 
 fn bin() -> Command {
     Command::new(env!("CARGO_BIN_EXE_spermsim"))
@@ -99,41 +109,51 @@ fn run_and_study_swim_with_the_3d_emergent_beat() {
     assert!((m["beat_frequency_hz"].as_f64().unwrap() - 12.0).abs() < 1e-6);
     assert!(m["linear_velocity_um_s"].as_f64().unwrap() > 5.0);
 
-    // The study: --beat-file switches its elastohydrodynamic beat to the 3D rod.
+    // The study: --beat-file switches its elastohydrodynamic beat to the 3D rod. The whole
+    // command also runs the (planar, curvature-control) load-response table, ~13 s even for
+    // one cell, so the arguments go through the command's own `config_from_args` and the
+    // study pipeline runs without that table.
     let beat_file = d.join("beat3d.toml");
     std::fs::write(&beat_file, BEAT_3D).unwrap();
-    let study = |extra: &[&str]| {
-        bin()
-            .args(["study", "--cells", "A", "--duration-s", "0.5"])
-            .args([
-                "--predict-minutes",
-                "0.1",
-                "--population",
-                "0",
-                "--direct",
-                "none",
-            ])
-            .args(extra)
-            .arg("--beat-file")
-            .arg(&beat_file)
-            .args(["--no-videos", "--quiet", "--out"])
-            .arg(d.join("st"))
-            .output()
-            .unwrap()
+    let args = |extra: &[&str]| {
+        let mut argv = vec!["study", "--cells", "A", "--duration-s", "0.5"];
+        argv.extend_from_slice(&["--predict-minutes", "0.1", "--population", "0"]);
+        argv.extend_from_slice(&["--direct", "none", "--beat-file"]);
+        argv.push(beat_file.to_str().unwrap());
+        argv.extend_from_slice(extra);
+        Cli::parse_from(argv).args
     };
-    let o = study(&["--beat", "elastohydrodynamic"]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let s = json(&d.join("st/summary.json"));
-    assert_eq!(s["config"]["beat"]["rod"], "3d");
-    let f = s["models"][0]["beat"]["beat_frequency_hz"]
-        .as_f64()
-        .unwrap();
+    let mut cfg = study::config_from_args(&args(&["--beat", "elastohydrodynamic"])).unwrap();
+    match &cfg.model.beat {
+        BeatConfig::Elastohydrodynamic(p) => assert_eq!(p.rod, RodKind::ThreeD),
+        other => panic!("{other:?}"),
+    }
+    assert!(
+        cfg.load_response.is_some(),
+        "on with --beat elastohydrodynamic"
+    );
+    cfg.load_response = None;
+    let r = spermsim::study::run_study(&cfg, &|_| {}).unwrap();
+    let f = r.models[0].beat.beat_frequency_hz;
+    let v = r.models[0].measures.linear_velocity_um_s;
+    println!("study: {f} Hz, {v:.3} µm/s");
     assert!((f - 12.0).abs() < 1e-6, "{f}");
-    // Without --beat elastohydrodynamic the file is refused, one line naming the option.
-    let o = study(&[]);
+    assert!(v > 5.0, "{v}");
+    // Without --beat elastohydrodynamic the file is refused, naming the option, by the binary
+    // too (one line, before any work).
+    let e = study::config_from_args(&args(&[])).unwrap_err().to_string();
+    assert!(e.contains("--beat-file"), "{e}");
+    let o = bin()
+        .args(["study", "--cells", "A", "--quiet", "--beat-file"])
+        .arg(&beat_file)
+        .arg("--out")
+        .arg(d.join("st"))
+        .output()
+        .unwrap();
     assert!(!o.status.success());
     let e = String::from_utf8_lossy(&o.stderr).to_string();
     assert_eq!(e.trim_end().lines().count(), 1, "{e}");
     assert!(e.contains("--beat-file"), "{e}");
+    assert!(!d.join("st").exists());
     let _ = std::fs::remove_dir_all(&d);
 }
