@@ -6,8 +6,11 @@
 use glam::DVec3;
 use spermsim::beat::{build_model, flagellum_base, BeatConfig, BeatContext, BeatModel, BeatState};
 use spermsim::hydro::{head_resistance, Resistance, Rft, RftCoefficients, StokesletParams};
-use spermsim::mechanics::config::initial_perturbation_3d;
-use spermsim::mechanics::{limit_cycle_3d, ElastohydrodynamicParams, EmergentBeat3d, RodKind};
+use spermsim::mechanics::config::{initial_perturbation, initial_perturbation_3d};
+use spermsim::mechanics::{
+    limit_cycle, limit_cycle_3d, ElastohydrodynamicParams, EmergentBeat, EmergentBeat3d, RodKind,
+    StepOptions,
+};
 use spermsim::morphology::preset;
 use spermsim::swim::{Mode, RunParams, Swimmer};
 use spermsim::units::SALINE_VISCOSITY_PA_S;
@@ -166,6 +169,45 @@ fn planar_limit_reproduces_the_planar_emergent_beat() {
     assert!(amp / l > 0.05, "the planar beat must beat ({amp})");
     assert!(worst < 1e-3, "nodes differ by {worst:e} L");
     assert!(zmax / l < 1e-6, "left the plane by {zmax:e} m");
+    // The difference is the steppers' error: at 100× tighter tolerances it shrinks ~100×.
+    let mut opts = three.cycle_options().unwrap();
+    opts.step = StepOptions {
+        rtol: 1e-6,
+        atol: 1e-7,
+        ..opts.step
+    };
+    let (angles, activity) = initial_perturbation(planar.segments);
+    let pc = limit_cycle(
+        &planar.rod(&cell, &ctx_sym).unwrap(),
+        &angles,
+        Some(&activity),
+        &opts,
+    )
+    .unwrap();
+    let p2 = EmergentBeat::new(&pc, base).unwrap();
+    let qc = limit_cycle_3d(
+        &three.rod_3d(&cell, &ctx_sym).unwrap(),
+        &initial_perturbation_3d(three.segments),
+        &opts,
+    )
+    .unwrap();
+    let q2 = EmergentBeat3d::new(&qc, base).unwrap();
+    let tight = (0..16)
+        .map(|i| {
+            let t = i as f64 / 16.0 / 15.0;
+            max_diff(&shape(&p2, t).r, &shape(&q2, t).r) / l
+        })
+        .fold(0.0, f64::max);
+    println!(
+        "planar limit at rtol 1e-6: max |Δr| {tight:.2e} L; speeds planar {:.4} µm/s, 3D {:.4} µm/s",
+        pc.speed_m_s * 1e6,
+        qc.speed_m_s * 1e6
+    );
+    assert!(
+        tight < 2e-5,
+        "nodes differ by {tight:e} L at tight tolerances"
+    );
+    assert!((qc.speed_m_s / pc.speed_m_s - 1.0).abs() < 1e-3);
 }
 
 /// A bending plane twisting along s (one turn over the flagellum): the shape leaves the head's
