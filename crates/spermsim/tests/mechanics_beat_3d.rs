@@ -291,8 +291,7 @@ fn twisted_bending_plane_gives_a_rolling_beat_that_swims_like_the_rod() {
     );
     assert!(cycle.speed_m_s > 5e-6, "the rod must swim");
     assert!(ev.abs() < 0.02, "speed {ev}");
-    // Positive twist (q > 0) rolls the head counter-clockwise about +x (right-handed about the
-    // head's long axis, towards its tip).
+    // A positive twist (q > 0) rolls the head right-handed about +x (from +y towards +z).
     assert!(cycle.roll_rate_rad_s > 0.5, "{}", cycle.roll_rate_rad_s);
     assert!(er.abs() < 0.05, "roll {er}");
 }

@@ -263,7 +263,8 @@ impl ElastohydrodynamicParams {
         })
     }
 
-    /// The free-swimming rod of `cell` in the context's fluid with its head.
+    /// The free-swimming planar rod of `cell` in the context's fluid with its head (whatever
+    /// `rod` says; [`Self::rod_3d`] is the 3D one).
     pub fn rod(&self, cell: &CellParams, ctx: &BeatContext) -> Result<RodConfig> {
         if !(8..=2000).contains(&self.segments) {
             return Err(Error::param(

@@ -79,8 +79,8 @@ pub struct LimitCycle3d {
     pub speed_m_s: f64,
     /// Mean head roll rate over T_c: body-frame angular velocity about the head's long axis
     /// (x, towards its tip), summed from the orientation increments between snapshots (rad/s);
-    /// positive = counter-clockwise seen from the tail looking at the head's tip (right-handed
-    /// about +x).
+    /// positive = right-handed about +x, from +y towards +z (the body convention of
+    /// [`crate::beat`]: counter-clockwise seen from the head looking towards the tail).
     pub roll_rate_rad_s: f64,
     /// Head-frame amplitude: max over nodes of half the peak-to-peak body-frame y (m).
     pub amplitude_m: f64,
