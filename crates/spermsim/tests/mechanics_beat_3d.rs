@@ -381,4 +381,21 @@ fn config_rejections_name_the_key() {
     assert_eq!(d.rod, RodKind::Planar);
     let text = toml::to_string(&d).unwrap();
     assert!(!text.contains("rod") && !text.contains("plane"), "{text}");
+    assert_eq!(
+        params("model = \"elastohydrodynamic\"\nrod = \"planar\"\n"),
+        d
+    );
+    // A 3D table round-trips through serialisation (the study writes its config).
+    let p3 = params(
+        "model = \"elastohydrodynamic\"\ncontrol = \"prescribed\"\nrod = \"3d\"\n\
+         plane_twist_rad_per_um = 0.1\nplane_rotation_hz = 7.5\n",
+    );
+    let c3 = BeatConfig::Elastohydrodynamic(p3.clone());
+    let text = toml::to_string(&c3).unwrap();
+    assert!(text.contains("rod = \"3d\""), "{text}");
+    assert_eq!(toml::from_str::<BeatConfig>(&text).unwrap(), c3);
+    let plane = p3.plane().unwrap();
+    assert_eq!(plane.twist_rad_per_m, 0.1e6);
+    assert_eq!(plane.rotation_hz, 7.5);
+    assert_eq!(plane.angle_rad, 0.0);
 }
