@@ -692,6 +692,9 @@ fn beat_name(b: &spermsim::beat::BeatConfig) -> &'static str {
         HelicalWave(_) => "helical-wave",
         ActivatedWave(_) => "activated-wave",
         WaveformCsv(_) => "measured",
+        Elastohydrodynamic(p) if p.rod == spermsim::mechanics::RodKind::ThreeD => {
+            "elastohydrodynamic (emergent, 3D rod)"
+        }
         Elastohydrodynamic(_) => "elastohydrodynamic (emergent)",
         #[allow(unreachable_patterns)]
         _ => "other",
