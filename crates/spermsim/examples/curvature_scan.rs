@@ -3,6 +3,7 @@
 //! at the tip), swimming-frame tip amplitude, wavelength, wave direction and speed.
 //!
 //! `cargo run --release --example curvature_scan -- m0,m0,… kc,kc,… tau,tau,… beta,beta,… [viscosity factor]`
+//! (`FEEDBACK=sliding` scans [`Dynein::SlidingControl`], m0 then being f₀ in N m/m).
 
 use rayon::prelude::*;
 use spermsim::mechanics::{limit_cycle, CycleOptions, Dynein, HeadDrag, RodConfig};
@@ -20,6 +21,8 @@ fn main() -> spermsim::Result<()> {
     let taus = list(args.get(3), 5e-4);
     let betas = list(args.get(4), 4.0);
     let factor = args.get(5).and_then(|s| s.parse().ok()).unwrap_or(1.0);
+    // FEEDBACK=sliding: Dynein::SlidingControl (m0 is then f₀, N m/m); default the local one.
+    let sliding = std::env::var("FEEDBACK").as_deref() == Ok("sliding");
     let mu = SALINE_VISCOSITY_PA_S * factor;
     let cell = spermsim::morphology::preset("A").unwrap().cell;
     let head = HeadDrag::from_head_surface(&cell, mu)?;
@@ -37,11 +40,20 @@ fn main() -> spermsim::Result<()> {
     let rows: Vec<String> = jobs
         .par_iter()
         .map(|&(m0, kc, tau, beta)| {
-            let dynein = Dynein::CurvatureControl {
-                moment_n_m: m0,
-                threshold_per_m: kc,
-                time_constant_s: tau,
-                steepness: beta,
+            let dynein = if sliding {
+                Dynein::SlidingControl {
+                    moment_per_length_n: m0,
+                    threshold_per_m: kc,
+                    time_constant_s: tau,
+                    steepness: beta,
+                }
+            } else {
+                Dynein::CurvatureControl {
+                    moment_n_m: m0,
+                    threshold_per_m: kc,
+                    time_constant_s: tau,
+                    steepness: beta,
+                }
             };
             let cfg = RodConfig::for_cell(&cell, n, mu, head, dynein).unwrap();
             let angles: Vec<f64> = (0..n)
@@ -51,9 +63,9 @@ fn main() -> spermsim::Result<()> {
             let clock = std::time::Instant::now();
             match limit_cycle(&cfg, &angles, Some(&act), &CycleOptions::default()) {
                 Ok(c) => format!(
-                    "m0 {m0:.2e} kc {kc:.2e} tau {tau:.1e} beta {beta}: f {:.2} Hz amp {:.2} tip {:.2} swim-tip {:.2} µm λ {:.1} µm slope {:+.3e} speed {:.1} µm/s spread {:.1e} rot {:.2e} [{:.1} s] {:?}",
+                    "m0 {m0:.2e} kc {kc:.2e} tau {tau:.1e} beta {beta}: f {:.2} Hz amp {:.2} tip {:.2} swim-tip {:.2} µm λ {:.1} µm slope {:+.3e} speed {:.1} µm/s b2t {} spread {:.1e} rot {:.2e} [{:.1} s] {:?}",
                     c.frequency_hz(), c.amplitude_m * 1e6, c.tip_amplitude_m * 1e6, c.swimming_tip_amplitude_m * 1e6,
-                    c.wavelength_m * 1e6, c.phase_slope_rad_per_m, c.speed_m_s * 1e6, c.period_spread, c.rotation_per_period_rad,
+                    c.wavelength_m * 1e6, c.phase_slope_rad_per_m, c.speed_m_s * 1e6, c.travels_base_to_tip(), c.period_spread, c.rotation_per_period_rad,
                     clock.elapsed().as_secs_f64(), c.warnings
                 ),
                 Err(e) => format!("m0 {m0:.2e} kc {kc:.2e} tau {tau:.1e} beta {beta}: {e}"),

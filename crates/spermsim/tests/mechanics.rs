@@ -2,7 +2,7 @@
 
 use spermsim::mechanics::{
     limit_cycle, Base, CycleOptions, Drag, Dynein, Filament, HeadDrag, RodConfig, Simulation,
-    StepOptions, DEFAULT_CURVATURE_CONTROL,
+    StepOptions, DEFAULT_LOCAL_CURVATURE_CONTROL,
 };
 use std::f64::consts::PI;
 
@@ -408,13 +408,15 @@ fn stiff_rod_reproduces_the_prescribed_shape_swimmer() {
     assert!(err.abs() < 0.01, "speed error {err}");
 }
 
-/// Emergent beat of the curvature-controlled preset-A flagellum with the calibrated defaults
-/// ([`DEFAULT_CURVATURE_CONTROL`]), free swimming with its real head: (frequency (Hz),
+/// Emergent beat of the curvature-controlled preset-A flagellum with the local-moment law of
+/// the first calibration ([`DEFAULT_LOCAL_CURVATURE_CONTROL`]; the default sliding-force law
+/// is tested in tests/mechanics_sliding.rs), free swimming with its real head: (frequency (Hz),
 /// head-frame tip amplitude (m)) of the limit cycle reached from the given start.
 fn curvature_controlled_beat(viscosity: f64, angles: &[f64], activity: &[f64]) -> (f64, f64) {
     let cell = spermsim::morphology::preset("A").unwrap().cell;
     let head = HeadDrag::from_head_surface(&cell, viscosity).unwrap();
-    let cfg = RodConfig::for_cell(&cell, N, viscosity, head, DEFAULT_CURVATURE_CONTROL).unwrap();
+    let cfg =
+        RodConfig::for_cell(&cell, N, viscosity, head, DEFAULT_LOCAL_CURVATURE_CONTROL).unwrap();
     let c = limit_cycle(&cfg, angles, Some(activity), &CycleOptions::default()).unwrap();
     println!(
         "f {:.4} Hz, tip amplitude {:.4} µm, swimming-frame {:.3} µm, spread {:.1e}, {:?}",

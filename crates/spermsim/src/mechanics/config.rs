@@ -5,10 +5,12 @@
 //! [beat]
 //! model = "elastohydrodynamic"
 //! control = "curvature"          # | "prescribed"
-//! # curvature control (defaults: the calibration of docs/mechanics.md)
-//! active_moment_pn_um = 200.0    # m₀, moment of one fully active doublet group
-//! threshold_per_um = 0.06        # κ_c, switching curvature
-//! time_constant_ms = 1.5         # τ_a, motor switching time
+//! # curvature control (defaults: the calibrations of docs/mechanics.md)
+//! feedback = "sliding"           # | "local"
+//! sliding_force_pn = 8.0         # f₀, sliding moment per length of one group (sliding only)
+//! # active_moment_pn_um = 200.0  # m₀, moment of one fully active group (local only)
+//! threshold_per_um = 0.025       # κ_c, switching curvature (local: 0.06)
+//! time_constant_ms = 3.5         # τ_a, motor switching time (local: 1.5)
 //! steepness = 8.0                # β of the smoothed relay
 //! # prescribed travelling switch (control = "prescribed"; m₀ default 150 pN µm)
 //! # frequency_hz = 15.0
@@ -24,7 +26,7 @@
 
 use super::{
     limit_cycle, CycleOptions, Dynein, EmergentBeat, HeadDrag, RodConfig,
-    DEFAULT_CURVATURE_CONTROL, DEFAULT_TRAVELLING,
+    DEFAULT_LOCAL_CURVATURE_CONTROL, DEFAULT_SLIDING_CONTROL, DEFAULT_TRAVELLING,
 };
 use crate::beat::flagellum_base;
 use crate::error::{Error, Result};
@@ -43,18 +45,52 @@ pub enum Control {
     Curvature,
 }
 
+/// What the curvature-controlled motors produce (curvature control only).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum Feedback {
+    /// A sliding force per unit length whose distal integral is the active moment
+    /// ([`Dynein::SlidingControl`], Brokaw 1971): the wave travels base → tip.
+    #[default]
+    Sliding,
+    /// A local active moment ([`Dynein::CurvatureControl`]): the first calibration, whose wave
+    /// travels tip → base.
+    Local,
+}
+
+/// `feedback = "…"`, its errors naming the key (the `[beat]` table is internally tagged, so
+/// serde's own message would not say which key held the unknown value).
+fn feedback_key<'de, D: serde::Deserializer<'de>>(
+    d: D,
+) -> std::result::Result<Option<Feedback>, D::Error> {
+    let s = String::deserialize(d)?;
+    match s.as_str() {
+        "sliding" => Ok(Some(Feedback::Sliding)),
+        "local" => Ok(Some(Feedback::Local)),
+        other => Err(serde::de::Error::custom(format!(
+            "beat.feedback: unknown value \"{other}\", expected \"sliding\" or \"local\""
+        ))),
+    }
+}
+
 /// Parameters of the elastohydrodynamic beat (TOML keys; µm-based units as the other beats).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct ElastohydrodynamicParams {
     /// Dynein control mode.
     pub control: Control,
-    /// m₀, moment of one fully active group (pN µm = 1e-18 N m); default 200 (curvature) or
-    /// 150 (prescribed).
+    /// Curvature control only: sliding-force (default) or local-moment feedback.
+    #[serde(deserialize_with = "feedback_key")]
+    pub feedback: Option<Feedback>,
+    /// m₀, moment of one fully active group (pN µm = 1e-18 N m), local curvature control or
+    /// prescribed; default 200 (local) or 150 (prescribed).
     pub active_moment_pn_um: Option<f64>,
-    /// κ_c (1/µm), curvature control only; default 0.06.
+    /// f₀, sliding moment per unit length of one fully active group (pN µm/µm = pN = 1e-12 N),
+    /// sliding-force curvature control only; default 8.
+    pub sliding_force_pn: Option<f64>,
+    /// κ_c (1/µm), curvature control only; default 0.025 (sliding) or 0.06 (local).
     pub threshold_per_um: Option<f64>,
-    /// τ_a (ms), curvature control only; default 1.5.
+    /// τ_a (ms), curvature control only; default 3.5 (sliding) or 1.5 (local).
     pub time_constant_ms: Option<f64>,
     /// β, the sigmoid steepness; default 8 (curvature) or 3 (prescribed).
     pub steepness: Option<f64>,
@@ -74,7 +110,9 @@ impl Default for ElastohydrodynamicParams {
     fn default() -> Self {
         ElastohydrodynamicParams {
             control: Control::Curvature,
+            feedback: None,
             active_moment_pn_um: None,
+            sliding_force_pn: None,
             threshold_per_um: None,
             time_constant_ms: None,
             steepness: None,
@@ -118,6 +156,14 @@ fn check(field: &str, v: f64) -> Result<f64> {
     }
 }
 
+/// A given value (checked, times `to_si`) or the SI default itself (no unit round trip).
+fn given(field: &str, v: Option<f64>, to_si: f64, default: f64) -> Result<f64> {
+    match v {
+        Some(v) => Ok(check(field, v)? * to_si),
+        None => Ok(default),
+    }
+}
+
 impl ElastohydrodynamicParams {
     /// The dynein of these parameters (SI), validated; keys of the other control mode are
     /// errors naming the key.
@@ -137,32 +183,99 @@ impl ElastohydrodynamicParams {
             Control::Curvature => {
                 only("frequency_hz", self.frequency_hz.is_some(), "prescribed")?;
                 only("wavelength_um", self.wavelength_um.is_some(), "prescribed")?;
-                let Dynein::CurvatureControl {
-                    moment_n_m,
-                    threshold_per_m,
-                    time_constant_s,
-                    steepness,
-                } = DEFAULT_CURVATURE_CONTROL
-                else {
-                    unreachable!("the default is curvature control")
+                let feedback = self.feedback.unwrap_or_default();
+                let only_feedback = |field: &str, given: bool, mode: &str| -> Result<()> {
+                    if given {
+                        Err(Error::param(
+                            format!("beat.{field}"),
+                            "given",
+                            format!("only for feedback = \"{mode}\""),
+                        ))
+                    } else {
+                        Ok(())
+                    }
                 };
-                Ok(Dynein::CurvatureControl {
-                    moment_n_m: check(
-                        "active_moment_pn_um",
-                        self.active_moment_pn_um.unwrap_or(moment_n_m * 1e18),
-                    )? * 1e-18,
-                    threshold_per_m: check(
-                        "threshold_per_um",
-                        self.threshold_per_um.unwrap_or(threshold_per_m * 1e-6),
-                    )? * 1e6,
-                    time_constant_s: check(
-                        "time_constant_ms",
-                        self.time_constant_ms.unwrap_or(time_constant_s * 1e3),
-                    )? * 1e-3,
-                    steepness: check("steepness", self.steepness.unwrap_or(steepness))?,
+                let (m0, kc, tau, beta) = match feedback {
+                    Feedback::Sliding => {
+                        let Dynein::SlidingControl {
+                            moment_per_length_n,
+                            threshold_per_m,
+                            time_constant_s,
+                            steepness,
+                        } = DEFAULT_SLIDING_CONTROL
+                        else {
+                            unreachable!("the sliding default is sliding-force control")
+                        };
+                        only_feedback(
+                            "active_moment_pn_um",
+                            self.active_moment_pn_um.is_some(),
+                            "local",
+                        )?;
+                        (
+                            given(
+                                "sliding_force_pn",
+                                self.sliding_force_pn,
+                                1e-12,
+                                moment_per_length_n,
+                            )?,
+                            threshold_per_m,
+                            time_constant_s,
+                            steepness,
+                        )
+                    }
+                    Feedback::Local => {
+                        only_feedback(
+                            "sliding_force_pn",
+                            self.sliding_force_pn.is_some(),
+                            "sliding",
+                        )?;
+                        let Dynein::CurvatureControl {
+                            moment_n_m,
+                            threshold_per_m,
+                            time_constant_s,
+                            steepness,
+                        } = DEFAULT_LOCAL_CURVATURE_CONTROL
+                        else {
+                            unreachable!("the local default is local curvature control")
+                        };
+                        (
+                            given(
+                                "active_moment_pn_um",
+                                self.active_moment_pn_um,
+                                1e-18,
+                                moment_n_m,
+                            )?,
+                            threshold_per_m,
+                            time_constant_s,
+                            steepness,
+                        )
+                    }
+                };
+                let threshold_per_m = given("threshold_per_um", self.threshold_per_um, 1e6, kc)?;
+                let time_constant_s = given("time_constant_ms", self.time_constant_ms, 1e-3, tau)?;
+                let steepness = given("steepness", self.steepness, 1.0, beta)?;
+                Ok(match feedback {
+                    Feedback::Sliding => Dynein::SlidingControl {
+                        moment_per_length_n: m0,
+                        threshold_per_m,
+                        time_constant_s,
+                        steepness,
+                    },
+                    Feedback::Local => Dynein::CurvatureControl {
+                        moment_n_m: m0,
+                        threshold_per_m,
+                        time_constant_s,
+                        steepness,
+                    },
                 })
             }
             Control::Prescribed => {
+                only("feedback", self.feedback.is_some(), "curvature")?;
+                only(
+                    "sliding_force_pn",
+                    self.sliding_force_pn.is_some(),
+                    "curvature",
+                )?;
                 only(
                     "threshold_per_um",
                     self.threshold_per_um.is_some(),

@@ -11,7 +11,9 @@
 //! control the period is measured: after a settling time the curvature at the mid joint is
 //! sampled every `probe_step_s`; its upward crossings of its own mean give successive periods,
 //! the period is the mean of the last three, and the cycle counts as settled when those differ
-//! by less than `settle_tolerance` (otherwise a warning is returned, not an error).
+//! by less than `settle_tolerance` (otherwise a warning is returned, not an error). A mid
+//! curvature whose peak-to-peak stays below 1e-4 rad/L is a rod at rest (its crossings are the
+//! stepper's noise): that is the error "no sustained oscillation", not a beat.
 //!
 //! **Measures** (all over the sampled period):
 //! * frequency 1/T;
@@ -175,6 +177,8 @@ pub fn limit_cycle(
     } else {
         sim.advance_to(opts.settle_s)?;
         let mid = n / 2;
+        // Peak-to-peak mid curvature below 1e-4 rad per length L: at rest, not a beat.
+        let floor = 1e-4 / cfg.filament.length_m;
         let mut samples: Vec<(f64, f64)> = Vec::new();
         let mut t = opts.settle_s;
         let t_end = opts.settle_s + opts.max_probe_s;
@@ -187,7 +191,7 @@ pub fn limit_cycle(
             if samples.len() % 200 != 0 {
                 continue;
             }
-            let ups = upward_crossings(&samples);
+            let ups = upward_crossings(&samples, floor);
             if ups.len() >= 5 {
                 let k = ups.len();
                 let p: Vec<f64> = (k - 3..k).map(|i| ups[i] - ups[i - 1]).collect();
@@ -202,7 +206,7 @@ pub fn limit_cycle(
         let (mean, last, spread) = match result {
             Some(r) => r,
             None => {
-                let ups = upward_crossings(&samples);
+                let ups = upward_crossings(&samples, floor);
                 let k = ups.len();
                 if k < 3 {
                     return Err(Error::Numerical {
@@ -333,7 +337,17 @@ pub fn limit_cycle(
 }
 
 /// Upward crossings of the samples' own mean, linearly interpolated (s).
-fn upward_crossings(samples: &[(f64, f64)]) -> Vec<f64> {
+/// Upward crossings of the samples' mean; none when their peak-to-peak is below `floor` (a rod
+/// at rest whose curvature only carries the stepper's noise is not beating).
+fn upward_crossings(samples: &[(f64, f64)], floor: f64) -> Vec<f64> {
+    let (lo, hi) = samples
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| {
+            (a.min(p.1), b.max(p.1))
+        });
+    if !(hi - lo >= floor) {
+        return Vec::new();
+    }
     let mean = samples.iter().map(|p| p.1).sum::<f64>() / samples.len().max(1) as f64;
     let mut ups = Vec::new();
     for w in samples.windows(2) {

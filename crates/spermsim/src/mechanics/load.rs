@@ -63,7 +63,8 @@ pub struct LoadResponseRow {
     pub base_to_tip: bool,
     /// Swimming speed of the head centroid (µm/s).
     pub speed_um_s: f64,
-    /// Warnings of the run (not settled, …).
+    /// Warnings of the run (not settled, …); a run without a sustained oscillation has NaN
+    /// measures (serialised as null) and the reason here.
     pub warnings: Vec<String>,
 }
 
@@ -105,7 +106,28 @@ pub fn load_response(
                 ..opts.cycle
             };
             let (angles, activity) = initial_perturbation(opts.segments);
-            let c = limit_cycle(&cfg, &angles, Some(&activity), &cycle_opts)?;
+            let c = match limit_cycle(&cfg, &angles, Some(&activity), &cycle_opts) {
+                Ok(c) => c,
+                // A quiescent flagellum is a result of the load (not a failure of the table):
+                // a row without a beat, the reason in its warnings.
+                Err(Error::Numerical { method, why })
+                    if method == "limit cycle" && why.starts_with("no sustained oscillation") =>
+                {
+                    return Ok(LoadResponseRow {
+                        id: id.clone(),
+                        viscosity_factor: factor,
+                        sperm_number: f64::NAN,
+                        frequency_hz: f64::NAN,
+                        amplitude_um: f64::NAN,
+                        swimming_tip_amplitude_um: f64::NAN,
+                        wavelength_um: f64::NAN,
+                        base_to_tip: false,
+                        speed_um_s: f64::NAN,
+                        warnings: vec![why],
+                    })
+                }
+                Err(e) => return Err(e),
+            };
             Ok(LoadResponseRow {
                 id: id.clone(),
                 viscosity_factor: factor,
@@ -130,6 +152,15 @@ pub fn markdown_table(rows: &[LoadResponseRow]) -> String {
          |---|---|---|---|---|---|---|---|---|\n",
     );
     for r in rows {
+        if r.frequency_hz.is_nan() {
+            s.push_str(&format!(
+                "| {} | ×{} | — | — | — | — | — | no beat | — | {}\n",
+                r.id,
+                r.viscosity_factor,
+                r.warnings.join("; ")
+            ));
+            continue;
+        }
         s.push_str(&format!(
             "| {} | ×{} | {:.1} | {:.2} | {:.2} | {:.2} | {:.1} | {} | {:.1} |{}\n",
             r.id,

@@ -53,7 +53,7 @@ pub mod emergent;
 pub mod load;
 pub mod rod3d;
 
-pub use config::{BeatContext, Control, ElastohydrodynamicParams};
+pub use config::{BeatContext, Control, ElastohydrodynamicParams, Feedback};
 
 pub use emergent::{limit_cycle, CycleOptions, EmergentBeat, LimitCycle};
 pub use load::{load_response, markdown_table, LoadResponseOptions, LoadResponseRow};
@@ -389,6 +389,24 @@ pub enum Dynein {
         /// Sigmoid steepness β.
         steepness: f64,
     },
+    /// Sliding-force curvature control (Brokaw 1971 J. Exp. Biol. 55:289; Brokaw 1972 Biophys.
+    /// J. 12:564): the same relay as [`Dynein::CurvatureControl`] sets the activity p_k at each
+    /// joint, but what the motors there produce is a sliding force, i.e. an active moment *per
+    /// unit length* f_a = f₀(2p − 1); the active bending moment is its integral over the
+    /// distal part, m_a(s) = ∫_s^L f_a ds' (zero at the free tip), discretely
+    /// m_a(s_j) = Σ_{k ≥ j} f₀(2p_k − 1) Δs. A bent region thus loads every joint proximal to
+    /// it, which gives the self-organised wave a direction (docs/mechanics.md, "Sliding-force
+    /// curvature control").
+    SlidingControl {
+        /// Active moment per unit length of one fully active group, f₀ (N m/m = N).
+        moment_per_length_n: f64,
+        /// Switching curvature κ_c (1/m).
+        threshold_per_m: f64,
+        /// Motor switching time τ_a (s).
+        time_constant_s: f64,
+        /// Sigmoid steepness β.
+        steepness: f64,
+    },
     /// The muscle-torque wave of Gazzola, Dudte, McCormick & Mahadevan 2018 (R. Soc. Open Sci.
     /// 5:171628, §5.2.1; PyElastica's `MuscleTorques` with `with_spline`), as an internal
     /// active moment: m_a(s, t) = r(t) β(σ) sin(2πft − 2πσL/λ) with σ = 1 − s/L (PyElastica
@@ -449,17 +467,34 @@ pub const DEFAULT_TRAVELLING: Dynein = Dynein::Travelling {
     steepness: 3.0,
 };
 
-/// The calibrated curvature control (docs/mechanics.md, "Calibration"): m₀ = 2e-16 N m,
-/// κ_c = 6e4 m⁻¹, τ_a = 1.5 ms, β = 8. Preset A free swimming in saline (1.02 mPa·s, real
-/// head, N = 100) beats at 21.2 Hz (human sperm 15–25 Hz) with a swimming-frame tip amplitude
-/// of 7.4 µm (the prescribed switch-point beat: 7.3 µm). Chosen from the scan of
-/// `examples/curvature_scan.rs`; see the docs for what it does not reproduce (the wave).
-pub const DEFAULT_CURVATURE_CONTROL: Dynein = Dynein::CurvatureControl {
+/// The local-moment curvature control of the first calibration (docs/mechanics.md,
+/// "Calibration"): m₀ = 2e-16 N m, κ_c = 6e4 m⁻¹, τ_a = 1.5 ms, β = 8. Preset A free swimming
+/// in saline (1.02 mPa·s, real head, N = 100) beats at 21.2 Hz with a swimming-frame tip
+/// amplitude of 7.4 µm, but its wave travels tip → base (λ ≈ 130 µm) and short tails beat
+/// faster; kept selectable (`feedback = "local"`), no longer the default.
+pub const DEFAULT_LOCAL_CURVATURE_CONTROL: Dynein = Dynein::CurvatureControl {
     moment_n_m: 2e-16,
     threshold_per_m: 6e4,
     time_constant_s: 1.5e-3,
     steepness: 8.0,
 };
+
+/// The calibrated sliding-force curvature control, the default curvature control
+/// (docs/mechanics.md, "Sliding-force curvature control"): f₀ = 8e-12 N (8 pN µm/µm),
+/// κ_c = 2.5e4 m⁻¹, τ_a = 3.5 ms, β = 8. Preset A free swimming in saline (real head,
+/// N = 100) beats at 22.7 Hz with a base → tip wave of λ ≈ 75 µm, head-frame amplitude
+/// 17.3 µm and 21.6 µm/s; chosen from the scan of `examples/curvature_scan.rs`
+/// (`FEEDBACK=sliding`).
+pub const DEFAULT_SLIDING_CONTROL: Dynein = Dynein::SlidingControl {
+    moment_per_length_n: 8e-12,
+    threshold_per_m: 2.5e4,
+    time_constant_s: 3.5e-3,
+    steepness: 8.0,
+};
+
+/// The default curvature control: [`DEFAULT_SLIDING_CONTROL`] (its wave travels base → tip;
+/// the local-moment law [`DEFAULT_LOCAL_CURVATURE_CONTROL`] does not).
+pub const DEFAULT_CURVATURE_CONTROL: Dynein = DEFAULT_SLIDING_CONTROL;
 
 impl RodConfig {
     /// The active flagellum of `cell` at N = `segments`, free swimming in a fluid of viscosity
@@ -570,6 +605,9 @@ enum DyneinNd {
         kc: f64,
         tau: f64,
         beta: f64,
+        /// Sliding-force feedback: m_a is the distal sum of m₀(2p − 1)Δs (m₀ then a moment per
+        /// unit length) instead of the local m₀(2p − 1).
+        distal: bool,
     },
     Muscle {
         coef: [f64; 6],
@@ -577,6 +615,16 @@ enum DyneinNd {
         w: f64,
         ramp: f64,
     },
+}
+
+/// The sliding-force active moment of [`Dynein::SlidingControl`] (Brokaw 1971): the distal sum
+/// m_a(s_j) = Σ_{k ≥ j} f₀(2p_k − 1) Δs, the discrete m_a(s) = ∫_s^L f_a(s') ds', into `ma`.
+pub fn distal_moment(f0: f64, ds: f64, p: &[f64], ma: &mut [f64]) {
+    let mut acc = 0.0;
+    for (m, pk) in ma.iter_mut().zip(p).rev() {
+        acc += f0 * (2.0 * pk - 1.0) * ds;
+        *m = acc;
+    }
 }
 
 fn logistic(x: f64) -> f64 {
@@ -698,6 +746,12 @@ impl Rod {
 
     /// Curvatures at the joints and the active moments there.
     fn joints(&self, t: f64, q: &[f64], p: &[f64], kappa: &mut [f64], ma: &mut [f64]) {
+        if let DyneinNd::Control {
+            m0, distal: true, ..
+        } = self.dynein
+        {
+            distal_moment(m0, self.ds, p, ma);
+        }
         for j in 0..self.n {
             if j == 0 && self.free_end_base {
                 kappa[0] = 0.0;
@@ -712,7 +766,10 @@ impl Rod {
                 DyneinNd::Travelling { m0, k, w, beta } => {
                     m0 * (beta * (k * s - w * t).sin()).tanh()
                 }
-                DyneinNd::Control { m0, .. } => m0 * (2.0 * p[j] - 1.0),
+                DyneinNd::Control {
+                    m0, distal: false, ..
+                } => m0 * (2.0 * p[j] - 1.0),
+                DyneinNd::Control { distal: true, .. } => ma[j],
                 DyneinNd::Muscle { coef, k, w, ramp } => {
                     let sigma = 1.0 - s;
                     (t / ramp).min(1.0) * muscle_spline(&coef, sigma) * (w * t - k * sigma).sin()
@@ -1163,6 +1220,20 @@ fn nondimensional_dynein(dynein: &Dynein, l: f64, tau: f64, m_scale: f64) -> Res
             kc: positive("dynein.threshold_per_m", threshold_per_m)? * l,
             tau: positive("dynein.time_constant_s", time_constant_s)? / tau,
             beta: positive("dynein.steepness", steepness)?,
+            distal: false,
+        },
+        Dynein::SlidingControl {
+            moment_per_length_n,
+            threshold_per_m,
+            time_constant_s,
+            steepness,
+        } => DyneinNd::Control {
+            // A moment per unit length: scale EI_ref/L², i.e. m_scale / L.
+            m0: finite("dynein.moment_per_length_n", moment_per_length_n)? * l / m_scale,
+            kc: positive("dynein.threshold_per_m", threshold_per_m)? * l,
+            tau: positive("dynein.time_constant_s", time_constant_s)? / tau,
+            beta: positive("dynein.steepness", steepness)?,
+            distal: true,
         },
     })
 }
