@@ -34,7 +34,7 @@ fn beat(dir: &Path, table: &str) -> Output {
 #[test]
 fn beat_command_builds_the_emergent_beat() {
     let d = scratch("beat");
-    // Curvature control with the calibrated defaults: the frequency emerges (≈ 21 Hz).
+    // Curvature control with the calibrated defaults (sliding force): the frequency emerges (≈ 22.7 Hz).
     let o = beat(&d, "[beat]\nmodel = \"elastohydrodynamic\"\n");
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let r = json(&d.join("out/beat.json"));

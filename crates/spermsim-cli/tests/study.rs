@@ -238,7 +238,7 @@ fn elastohydrodynamic_study_has_an_emergent_beat_and_the_load_response_table() {
     let s: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
     assert_eq!(s["config"]["beat"]["model"], "elastohydrodynamic");
-    // The beat emerged (curvature control: ~21 Hz in saline for the normal cell) …
+    // The beat emerged (sliding-force curvature control: ≈ 22.7 Hz in saline for the normal cell) …
     let f = s["models"][0]["beat"]["beat_frequency_hz"]
         .as_f64()
         .unwrap();

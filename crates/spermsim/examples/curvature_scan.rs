@@ -3,7 +3,7 @@
 //! at the tip), swimming-frame tip amplitude, wavelength, wave direction and speed.
 //!
 //! `cargo run --release --example curvature_scan -- m0,m0,… kc,kc,… tau,tau,… beta,beta,… [viscosity factor]`
-//! (`FEEDBACK=sliding` scans [`Dynein::SlidingControl`], m0 then being f₀ in N m/m).
+//! (`PRESET=M` scans another preset; `FEEDBACK=sliding` scans [`Dynein::SlidingControl`], m0 then being f₀ in N m/m).
 
 use rayon::prelude::*;
 use spermsim::mechanics::{limit_cycle, CycleOptions, Dynein, HeadDrag, RodConfig};
@@ -24,7 +24,9 @@ fn main() -> spermsim::Result<()> {
     // FEEDBACK=sliding: Dynein::SlidingControl (m0 is then f₀, N m/m); default the local one.
     let sliding = std::env::var("FEEDBACK").as_deref() == Ok("sliding");
     let mu = SALINE_VISCOSITY_PA_S * factor;
-    let cell = spermsim::morphology::preset("A").unwrap().cell;
+    // PRESET=M: scan another preset (default A).
+    let id = std::env::var("PRESET").unwrap_or("A".into());
+    let cell = spermsim::morphology::preset(&id).unwrap().cell;
     let head = HeadDrag::from_head_surface(&cell, mu)?;
     let n = 100;
     let mut jobs = Vec::new();
