@@ -3,7 +3,7 @@
 //! at the tip), swimming-frame tip amplitude, wavelength, wave direction and speed.
 //!
 //! `cargo run --release --example curvature_scan -- m0,m0,… kc,kc,… tau,tau,… beta,beta,… [viscosity factor]`
-//! (`PRESET=M` scans another preset; `FEEDBACK=sliding` scans [`Dynein::SlidingControl`], m0 then being f₀ in N m/m).
+//! (`PRESET=M` scans another preset, `SEGMENTS=200` another N; `FEEDBACK=sliding` scans [`Dynein::SlidingControl`], m0 then being f₀ in N m/m).
 
 use rayon::prelude::*;
 use spermsim::mechanics::{limit_cycle, CycleOptions, Dynein, HeadDrag, RodConfig};
@@ -28,7 +28,11 @@ fn main() -> spermsim::Result<()> {
     let id = std::env::var("PRESET").unwrap_or("A".into());
     let cell = spermsim::morphology::preset(&id).unwrap().cell;
     let head = HeadDrag::from_head_surface(&cell, mu)?;
-    let n = 100;
+    // SEGMENTS=200: another rod resolution (default N = 100).
+    let n: usize = std::env::var("SEGMENTS")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(100);
     let mut jobs = Vec::new();
     for &m0 in &m0s {
         for &kc in &kcs {
