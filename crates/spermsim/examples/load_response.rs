@@ -2,17 +2,23 @@
 //! viscosity ×1, ×2, ×5, ×10 of saline, the emergent beat frequency, amplitudes, wavelength and
 //! swimming speed, as a Markdown table, with the wall time.
 //!
-//! `cargo run --release --example load_response [-- prescribed]` — default: the calibrated
-//! curvature control; `prescribed`: the travelling switch at 15 Hz (frequency imposed).
+//! `cargo run --release --example load_response [-- prescribed | local]` — default: the
+//! calibrated curvature control (sliding force); `prescribed`: the travelling switch at 15 Hz
+//! (frequency imposed); `local`: the local-moment curvature control of the first calibration.
 
-use spermsim::mechanics::{load_response, markdown_table, LoadResponseOptions, DEFAULT_TRAVELLING};
+use spermsim::mechanics::{
+    load_response, markdown_table, LoadResponseOptions, DEFAULT_LOCAL_CURVATURE_CONTROL,
+    DEFAULT_TRAVELLING,
+};
 use spermsim::morphology::presets;
 use std::time::Instant;
 
 fn main() -> spermsim::Result<()> {
     let mut opts = LoadResponseOptions::default();
-    if std::env::args().nth(1).as_deref() == Some("prescribed") {
-        opts.dynein = DEFAULT_TRAVELLING;
+    match std::env::args().nth(1).as_deref() {
+        Some("prescribed") => opts.dynein = DEFAULT_TRAVELLING,
+        Some("local") => opts.dynein = DEFAULT_LOCAL_CURVATURE_CONTROL,
+        _ => {}
     }
     let cells: Vec<_> = presets()
         .into_iter()

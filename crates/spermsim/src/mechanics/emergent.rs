@@ -345,7 +345,8 @@ fn upward_crossings(samples: &[(f64, f64)], floor: f64) -> Vec<f64> {
         .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| {
             (a.min(p.1), b.max(p.1))
         });
-    if !(hi - lo >= floor) {
+    let range = hi - lo;
+    if range.is_nan() || range < floor {
         return Vec::new();
     }
     let mean = samples.iter().map(|p| p.1).sum::<f64>() / samples.len().max(1) as f64;

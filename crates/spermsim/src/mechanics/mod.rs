@@ -45,7 +45,10 @@
 //! switch of the two groups (smoothed square wave), or curvature-controlled switching (a
 //! geometric-clutch relay: Lindemann 1994 J. Theor. Biol. 168:175; Bayly & Wilson 2014
 //! J. R. Soc. Interface 11:20140079; Sartori, Geyer, Scholich, Jülicher & Howard 2016 eLife
-//! 5:e13258 for curvature control).
+//! 5:e13258 for curvature control) in two forms: the relay's activity producing a local moment
+//! ([`Dynein::CurvatureControl`]), or a sliding force whose distal integral is the moment
+//! ([`Dynein::SlidingControl`], Brokaw 1971 J. Exp. Biol. 55:289, the default
+//! [`DEFAULT_CURVATURE_CONTROL`]: only this one propagates the wave base → tip).
 
 pub mod bdf;
 pub mod config;
