@@ -30,6 +30,21 @@ fn preset_a_17_seconds() -> f64 {
     run(divan::black_box(17.0), 100)
 }
 
+/// The workload with the default curvature control (sliding force, the beat
+/// self-organised, 22.7 Hz): 17 s of preset A at N = 100, free, real head (computed inside).
+#[divan::bench(sample_count = 1, sample_size = 1)]
+fn preset_a_17_seconds_sliding_control() -> f64 {
+    use spermsim::mechanics::{config::initial_perturbation, HeadDrag, DEFAULT_CURVATURE_CONTROL};
+    let cell = preset("A").unwrap().cell;
+    let mu = 1.02e-3;
+    let head = HeadDrag::from_head_surface(&cell, mu).unwrap();
+    let cfg = RodConfig::for_cell(&cell, 100, mu, head, DEFAULT_CURVATURE_CONTROL).unwrap();
+    let (angles, activity) = initial_perturbation(100);
+    let mut sim = Simulation::new(&cfg, &angles, Some(&activity), StepOptions::default()).unwrap();
+    sim.advance_to(divan::black_box(17.0)).unwrap();
+    sim.state().nodes_m[0][0]
+}
+
 /// The workload in 3D ([`spermsim::mechanics::rod3d`]): 17 s of preset A at N = 100,
 /// the prescribed travelling switch with its bending plane rolling at 3 Hz, the real head's
 /// full 6×6 resistance (computed once, outside the timing).
