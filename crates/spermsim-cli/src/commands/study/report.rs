@@ -631,13 +631,13 @@ fn report_markdown(
         let _ = writeln!(
             s,
             "With a prescribed beat a bigger head or a shorter tail cannot change the waveform; here \
-             the flagellum is an elastic rod (EI(s) from the cross-section) bent by dynein moments \
-             under curvature-controlled switching against RFT drag and each head's own resistance, \
+             the flagellum is an elastic rod (EI(s) from the cross-section) bent by dynein sliding \
+             forces under curvature-controlled switching against RFT drag and each head's own resistance, \
              swimming freely, at {:.3} mPa·s × the factor. Frequency, amplitude, wavelength and speed are \
              what emerges (docs/mechanics.md for the model and its calibration on the normal cell). \
-             Read the short-tail rows and the high-viscosity rows with the caveats there: under \
-             curvature control the wave travels tip → base, short tails beat faster rather than \
-             slower, and rows marked as not settled did not reach a limit cycle.\n",
+             Read the short-tail rows with the caveats there: the wave travels base → tip, but \
+             short tails beat faster rather than slower (the shortest do not beat: \"no beat\"), \
+             and rows marked as not settled did not reach a limit cycle.\n",
             cfg.model.viscosity_pa_s * 1e3
         );
         s.push_str(&spermsim::mechanics::markdown_table(rows));
