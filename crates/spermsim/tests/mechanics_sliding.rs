@@ -232,4 +232,9 @@ fn a_rod_at_rest_is_a_row_without_a_beat() {
         table.contains("| O | ×1 | — |") && table.contains("no beat"),
         "{table}"
     );
+    // Every line of the table has the header's cells (the note column included), so a
+    // Markdown renderer does not drop the reason.
+    let cells = |l: &str| l.matches('|').count();
+    let header = cells(table.lines().next().unwrap());
+    assert!(table.lines().all(|l| cells(l) == header), "{table}");
 }

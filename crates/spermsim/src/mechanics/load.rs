@@ -148,21 +148,20 @@ pub fn load_response(
 pub fn markdown_table(rows: &[LoadResponseRow]) -> String {
     let mut s = String::from(
         "| cell | viscosity | Sp | frequency (Hz) | amplitude, head frame (µm) | tip amplitude, \
-         swimming frame (µm) | wavelength (µm) | wave | speed (µm/s) |\n\
-         |---|---|---|---|---|---|---|---|---|\n",
+         swimming frame (µm) | wavelength (µm) | wave | speed (µm/s) | note |\n\
+         |---|---|---|---|---|---|---|---|---|---|\n",
     );
     for r in rows {
+        let note = r.warnings.join("; ").replace('|', "/");
         if r.frequency_hz.is_nan() {
             s.push_str(&format!(
-                "| {} | ×{} | — | — | — | — | — | no beat | — | {}\n",
-                r.id,
-                r.viscosity_factor,
-                r.warnings.join("; ")
+                "| {} | ×{} | — | — | — | — | — | no beat | — | {note} |\n",
+                r.id, r.viscosity_factor,
             ));
             continue;
         }
         s.push_str(&format!(
-            "| {} | ×{} | {:.1} | {:.2} | {:.2} | {:.2} | {:.1} | {} | {:.1} |{}\n",
+            "| {} | ×{} | {:.1} | {:.2} | {:.2} | {:.2} | {:.1} | {} | {:.1} | {note} |\n",
             r.id,
             r.viscosity_factor,
             r.sperm_number,
@@ -176,11 +175,6 @@ pub fn markdown_table(rows: &[LoadResponseRow]) -> String {
                 "tip → base"
             },
             r.speed_um_s,
-            if r.warnings.is_empty() {
-                String::new()
-            } else {
-                format!(" {}", r.warnings.join("; "))
-            }
         ));
     }
     s
