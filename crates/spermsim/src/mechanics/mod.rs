@@ -589,6 +589,12 @@ struct Rod {
     free_base: Vec<usize>,
     /// No head and a free base: the base is a free end (zero moment, θ_b ≡ θ_1, not a DOF).
     free_end_base: bool,
+    /// The state-independent active moments of the last time asked for, (t, m_a): the
+    /// finite-difference Jacobian evaluates the residual 2N + 4 times at one t, and the
+    /// B-spline and trigonometry of the prescribed laws were most of its cost.
+    ma_cache: std::cell::RefCell<(f64, Vec<f64>)>,
+    /// Buffers of the residual, reused across evaluations.
+    scratch: std::cell::RefCell<Option<Work>>,
 }
 
 #[derive(Clone, Copy)]
@@ -640,6 +646,7 @@ struct Work {
     q: Vec<f64>,
     qd: Vec<f64>,
     qf: Vec<f64>,
+    qc: Vec<f64>,
     kappa: Vec<f64>,
     ma: Vec<f64>,
 }
@@ -751,30 +758,48 @@ impl Rod {
 
     /// Curvatures at the joints and the active moments there.
     fn joints(&self, t: f64, q: &[f64], p: &[f64], kappa: &mut [f64], ma: &mut [f64]) {
-        if let DyneinNd::Control {
-            m0, distal: true, ..
-        } = self.dynein
-        {
-            distal_moment(m0, self.ds, p, ma);
-        }
         for j in 0..self.n {
-            if j == 0 && self.free_end_base {
-                kappa[0] = 0.0;
-                ma[0] = 0.0;
-                continue;
+            kappa[j] = if j == 0 && self.free_end_base {
+                0.0
+            } else {
+                (q[3 + j] - q[2 + j]) / self.h[j]
+            };
+        }
+        match self.dynein {
+            DyneinNd::Control {
+                m0, distal: true, ..
+            } => distal_moment(m0, self.ds, p, ma),
+            DyneinNd::Control {
+                m0, distal: false, ..
+            } => {
+                for (m, pj) in ma.iter_mut().zip(p) {
+                    *m = m0 * (2.0 * pj - 1.0);
+                }
             }
-            kappa[j] = (q[3 + j] - q[2 + j]) / self.h[j];
+            _ => {
+                let mut cache = self.ma_cache.borrow_mut();
+                if cache.0 != t {
+                    self.prescribed_moments(t, &mut cache.1);
+                    cache.0 = t;
+                }
+                ma.copy_from_slice(&cache.1);
+            }
+        }
+        if self.free_end_base {
+            ma[0] = 0.0;
+        }
+    }
+
+    /// The active moments of the state-independent laws at time t.
+    fn prescribed_moments(&self, t: f64, ma: &mut [f64]) {
+        for (j, m) in ma.iter_mut().enumerate() {
             let s = j as f64 * self.ds;
-            ma[j] = match self.dynein {
-                DyneinNd::Passive => 0.0,
+            *m = match self.dynein {
+                DyneinNd::Passive | DyneinNd::Control { .. } => 0.0,
                 DyneinNd::Curvature { amp, k, w } => self.ei[j] * amp * (k * s - w * t).sin(),
                 DyneinNd::Travelling { m0, k, w, beta } => {
                     m0 * (beta * (k * s - w * t).sin()).tanh()
                 }
-                DyneinNd::Control {
-                    m0, distal: false, ..
-                } => m0 * (2.0 * p[j] - 1.0),
-                DyneinNd::Control { distal: true, .. } => ma[j],
                 DyneinNd::Muscle { coef, k, w, ramp } => {
                     let sigma = 1.0 - s;
                     (t / ramp).min(1.0) * muscle_spline(&coef, sigma) * (w * t - k * sigma).sin()
@@ -815,8 +840,8 @@ impl Rod {
         let p = &y[o + n..];
         self.joints(t, &w.q, p, &mut w.kappa, &mut w.ma);
         self.drag_forces(&w.q, &w.qd, &mut w.qf);
-        let mut qc = vec![0.0; n + 3];
-        self.forces(&w.q, &w.kappa, &w.ma, &mut qc);
+        let qc = &mut w.qc;
+        self.forces(&w.q, &w.kappa, &w.ma, qc);
         // R q̇ − Q = −(drag) − Q on the free rows.
         for (m, &i) in self.free_base.iter().enumerate() {
             out[m] = -w.qf[i] - qc[i];
@@ -838,6 +863,7 @@ impl Rod {
             q: vec![0.0; self.n + 3],
             qd: vec![0.0; self.n + 3],
             qf: vec![0.0; self.n + 3],
+            qc: vec![0.0; self.n + 3],
             kappa: vec![0.0; self.n],
             ma: vec![0.0; self.n],
         }
@@ -849,8 +875,9 @@ impl ImplicitSystem for Rod {
         Rod::dim(self)
     }
     fn residual(&self, t: f64, y: &[f64], yd: &[f64], out: &mut [f64]) {
-        let mut w = self.work();
-        self.eval(t, y, yd, &mut w, out);
+        let mut scratch = self.scratch.borrow_mut();
+        let w = scratch.get_or_insert_with(|| self.work());
+        self.eval(t, y, yd, w, out);
     }
 }
 
@@ -979,6 +1006,8 @@ impl Simulation {
             np,
             free_base,
             free_end_base,
+            ma_cache: std::cell::RefCell::new((f64::NAN, vec![0.0; n])),
+            scratch: std::cell::RefCell::new(None),
         };
         let mut y0 = vec![0.0; rod.dim()];
         let o = rod.free_base.len();
