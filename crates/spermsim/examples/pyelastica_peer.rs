@@ -13,7 +13,7 @@
 //! shear is *not* negligible on this workload (r = 0.025 L against a bending length L/Sp ≈
 //! 0.06 L; largest shear strain 2.4 %): it lowers the peer's speed from 0.01407 L/T (its
 //! Kirchhoff limit, `--shear-factor` → ∞) to 0.01342 L/T. Against the Kirchhoff limit spermsim
-//! agrees to 0.3 % converged and 2.4 % at the default rtol 1e-4 (docs/mechanics.md, "PyElastica
+//! agrees to 0.2 % converged and 0.3 % at the default rtol 1e-4 (docs/mechanics.md, "PyElastica
 //! peer benchmark").
 //!
 //! Prints the wall time per simulated period and the forward speed |ΔCOM|/Δt over periods
