@@ -408,9 +408,54 @@ pub struct EmergentBeat {
     ds: f64,
     base: DVec3,
     omega: f64,
-    /// Per segment: (a_0, [(a_h, b_h)]) with ψ = a_0 + Σ a_h cos hωt + b_h sin hωt.
-    coeffs: Vec<(f64, Vec<(f64, f64)>)>,
+    /// Per segment: ψ_k(t) as a Fourier series.
+    coeffs: Vec<Series>,
     warnings: Vec<String>,
+}
+
+/// A real Fourier series in time, x(t) = a₀ + Σ_h a_h cos hωt + b_h sin hωt, h = 1 … H: the
+/// discrete Fourier transform of M equally spaced samples over one period (H = M/2 − 1, so the
+/// Nyquist term, which has no derivative consistent with the samples, is dropped). Shared by
+/// the planar and the 3D emergent beats.
+#[derive(Debug, Clone)]
+pub(super) struct Series {
+    a0: f64,
+    ab: Vec<(f64, f64)>,
+}
+
+impl Series {
+    /// Fit to the samples x(iT/M), i = 0 … M − 1.
+    pub(super) fn fit(samples: &[f64]) -> Self {
+        let m = samples.len();
+        let a0 = samples.iter().sum::<f64>() / m as f64;
+        let ab = (1..(m / 2))
+            .map(|h| {
+                let (mut a, mut b) = (0.0, 0.0);
+                for (i, x) in samples.iter().enumerate() {
+                    let (si, co) = (2.0 * PI * ((h * i) % m) as f64 / m as f64).sin_cos();
+                    a += 2.0 / m as f64 * x * co;
+                    b += 2.0 / m as f64 * x * si;
+                }
+                (a, b)
+            })
+            .collect();
+        Series { a0, ab }
+    }
+
+    /// (x(t), ẋ(t)) with `(s1, c1)` = (sin ωt, cos ωt); the harmonics by angle addition.
+    pub(super) fn eval(&self, (s1, c1): (f64, f64), omega: f64) -> (f64, f64) {
+        let (mut v, mut d) = (self.a0, 0.0);
+        let (mut s, mut c) = (s1, c1);
+        for (h, (a, b)) in self.ab.iter().enumerate() {
+            let hw = (h + 1) as f64 * omega;
+            v += a * c + b * s;
+            d += hw * (b * c - a * s);
+            let (sn, cn) = (s * c1 + c * s1, c * c1 - s * s1);
+            s = sn;
+            c = cn;
+        }
+        (v, d)
+    }
 }
 
 impl EmergentBeat {
@@ -428,23 +473,8 @@ impl EmergentBeat {
                 "must be positive",
             ));
         }
-        let harmonics = m / 2 - 1;
         let coeffs = (0..n)
-            .map(|k| {
-                let a0 = cycle.shapes.iter().map(|sh| sh[k]).sum::<f64>() / m as f64;
-                let ab = (1..=harmonics)
-                    .map(|h| {
-                        let (mut a, mut b) = (0.0, 0.0);
-                        for (i, sh) in cycle.shapes.iter().enumerate() {
-                            let (sn, cs) = (2.0 * PI * (h * i) as f64 / m as f64).sin_cos();
-                            a += 2.0 / m as f64 * sh[k] * cs;
-                            b += 2.0 / m as f64 * sh[k] * sn;
-                        }
-                        (a, b)
-                    })
-                    .collect();
-                (a0, ab)
-            })
+            .map(|k| Series::fit(&cycle.shapes.iter().map(|sh| sh[k]).collect::<Vec<_>>()))
             .collect();
         Ok(EmergentBeat {
             s: (0..=n).map(|k| k as f64 * cycle.segment_m).collect(),
@@ -458,19 +488,7 @@ impl EmergentBeat {
 
     /// Head-frame tangent angle of segment k and its rate at time t (rad, rad/s).
     pub fn segment_angle(&self, k: usize, t: f64) -> (f64, f64) {
-        let (a0, ab) = &self.coeffs[k];
-        let (mut v, mut d) = (*a0, 0.0);
-        let (s1, c1) = (self.omega * t).sin_cos();
-        let (mut s, mut c) = (s1, c1);
-        for (h, (a, b)) in ab.iter().enumerate() {
-            let hw = (h + 1) as f64 * self.omega;
-            v += a * c + b * s;
-            d += hw * (b * c - a * s);
-            let (sn, cn) = (s * c1 + c * s1, c * c1 - s * s1);
-            s = sn;
-            c = cn;
-        }
-        (v, d)
+        self.coeffs[k].eval((self.omega * t).sin_cos(), self.omega)
     }
 }
 

@@ -37,6 +37,7 @@
 //! (−d1, −d2, t) of the rod frame, which is (ŷ, −ẑ, −x̂) at the base as [`crate::beat::base_frame`].
 
 use super::rod3d::{so3_coefficients, BendingPlane, Rod3dConfig, Rod3dState, Simulation3d};
+use super::emergent::Series;
 use super::{CycleOptions, Dynein};
 use crate::beat::{BeatModel, BeatState};
 use crate::error::{Error, Result};
@@ -250,7 +251,6 @@ pub fn limit_cycle_3d(
 
 /// Fourier coefficients of one periodic sequence: (a₀, [(a_h, b_h)]),
 /// x ≈ a₀ + Σ a_h cos hωt + b_h sin hωt.
-type Series = (f64, Vec<(f64, f64)>);
 
 /// One common period of a 3D limit cycle as a periodic [`BeatModel`] (`elastohydrodynamic`);
 /// see the module docs for the representation and the frames.
@@ -287,21 +287,8 @@ impl EmergentBeat3d {
                 "every snapshot needs the same, non-zero number of joints",
             ));
         }
-        let harmonics = m / 2 - 1;
-        let series = |j: usize, c: usize| -> Series {
-            let a0 = cycle.bends.iter().map(|b| b[j][c]).sum::<f64>() / m as f64;
-            let ab = (1..=harmonics)
-                .map(|h| {
-                    let (mut a, mut b) = (0.0, 0.0);
-                    for (i, sn) in cycle.bends.iter().enumerate() {
-                        let (si, co) = (2.0 * PI * ((h * i) % m) as f64 / m as f64).sin_cos();
-                        a += 2.0 / m as f64 * sn[j][c] * co;
-                        b += 2.0 / m as f64 * sn[j][c] * si;
-                    }
-                    (a, b)
-                })
-                .collect();
-            (a0, ab)
+        let series = |j: usize, c: usize| {
+            Series::fit(&cycle.bends.iter().map(|b| b[j][c]).collect::<Vec<_>>())
         };
         Ok(EmergentBeat3d {
             s: (0..=n).map(|k| k as f64 * cycle.segment_m).collect(),
@@ -315,23 +302,9 @@ impl EmergentBeat3d {
 
     /// Bend (a_j, b_j) of joint j and its rate at time t (rad, rad/s).
     pub fn bend(&self, j: usize, t: f64) -> ([f64; 2], [f64; 2]) {
-        let (s1, c1) = (self.omega * t).sin_cos();
-        let mut v = [0.0; 2];
-        let mut d = [0.0; 2];
-        for c in 0..2 {
-            let (a0, ab) = &self.coeffs[j][c];
-            let (mut s, mut co) = (s1, c1);
-            v[c] = *a0;
-            for (h, (a, b)) in ab.iter().enumerate() {
-                let hw = (h + 1) as f64 * self.omega;
-                v[c] += a * co + b * s;
-                d[c] += hw * (b * co - a * s);
-                let (sn, cn) = (s * c1 + co * s1, co * c1 - s * s1);
-                s = sn;
-                co = cn;
-            }
-        }
-        (v, d)
+        let sc = (self.omega * t).sin_cos();
+        let [(va, da), (vb, db)] = self.coeffs[j].each_ref().map(|c| c.eval(sc, self.omega));
+        ([va, vb], [da, db])
     }
 }
 
