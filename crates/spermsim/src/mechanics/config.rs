@@ -376,9 +376,8 @@ impl ElastohydrodynamicParams {
         })
     }
 
-    /// The free-swimming planar rod of `cell` in the context's fluid with its head (whatever
-    /// `rod` says; [`Self::rod_3d`] is the 3D one).
-    pub fn rod(&self, cell: &CellParams, ctx: &BeatContext) -> Result<RodConfig> {
+    /// The context's viscosity, after checking the segment count (both rods need both).
+    fn viscosity(&self, ctx: &BeatContext) -> Result<f64> {
         if !(8..=2000).contains(&self.segments) {
             return Err(Error::param(
                 "beat.segments",
@@ -386,7 +385,13 @@ impl ElastohydrodynamicParams {
                 "between 8 and 2000 segments",
             ));
         }
-        let mu = check("fluid.viscosity_pa_s", ctx.viscosity_pa_s)?;
+        check("fluid.viscosity_pa_s", ctx.viscosity_pa_s)
+    }
+
+    /// The free-swimming planar rod of `cell` in the context's fluid with its head (whatever
+    /// `rod` says; [`Self::rod_3d`] is the 3D one).
+    pub fn rod(&self, cell: &CellParams, ctx: &BeatContext) -> Result<RodConfig> {
+        let mu = self.viscosity(ctx)?;
         let head = match &ctx.head_resistance {
             Some(r) => HeadDrag::for_cell(cell, r)?,
             None => HeadDrag::from_head_surface(cell, mu)?,
@@ -468,14 +473,7 @@ impl ElastohydrodynamicParams {
             ));
         }
         let plane = self.plane()?;
-        if !(8..=2000).contains(&self.segments) {
-            return Err(Error::param(
-                "beat.segments",
-                self.segments,
-                "between 8 and 2000 segments",
-            ));
-        }
-        let mu = check("fluid.viscosity_pa_s", ctx.viscosity_pa_s)?;
+        let mu = self.viscosity(ctx)?;
         let r = match &ctx.head_resistance {
             Some(r) => *r,
             None => head_resistance(&cell.head, &StokesletParams::default(), mu)?.resistance,

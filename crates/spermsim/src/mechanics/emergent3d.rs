@@ -36,8 +36,8 @@
 //! joint k) at interior nodes, the last segment's at the tip; material (d₁, d₂, d₃) =
 //! (−d1, −d2, t) of the rod frame, which is (ŷ, −ẑ, −x̂) at the base as [`crate::beat::base_frame`].
 
-use super::rod3d::{so3_coefficients, BendingPlane, Rod3dConfig, Rod3dState, Simulation3d};
 use super::emergent::Series;
+use super::rod3d::{so3_coefficients, BendingPlane, Rod3dConfig, Rod3dState, Simulation3d};
 use super::{CycleOptions, Dynein};
 use crate::beat::{BeatModel, BeatState};
 use crate::error::{Error, Result};
