@@ -249,9 +249,6 @@ pub fn limit_cycle_3d(
     })
 }
 
-/// Fourier coefficients of one periodic sequence: (a₀, [(a_h, b_h)]),
-/// x ≈ a₀ + Σ a_h cos hωt + b_h sin hωt.
-
 /// One common period of a 3D limit cycle as a periodic [`BeatModel`] (`elastohydrodynamic`);
 /// see the module docs for the representation and the frames.
 #[derive(Debug, Clone)]
