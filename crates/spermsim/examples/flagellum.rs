@@ -1,10 +1,14 @@
 //! Preset A as an active elastic flagellum: prints the sperm number, base and tip positions,
 //! the beat frequency (from the mid-flagellum curvature) and the stepper's statistics.
 //!
-//! `cargo run --release --example flagellum -- [seconds] [travelling|curvature] [viscosity_pa_s]
-//! [moment_n_m] [threshold_per_m] [time_constant_s]`; `BASE=clamped` clamps the head.
+//! `cargo run --release --example flagellum -- [seconds] [travelling|curvature|sliding]
+//! [viscosity_pa_s] [moment_n_m] [threshold_per_m] [time_constant_s]`; `curvature` is the
+//! local-moment law with the given parameters, `sliding` the default curvature control
+//! (`DEFAULT_SLIDING_CONTROL`, the moment arguments ignored); `BASE=clamped` clamps the head.
 
-use spermsim::mechanics::{Base, Dynein, RodConfig, Simulation, StepOptions};
+use spermsim::mechanics::{
+    Base, Dynein, RodConfig, Simulation, StepOptions, DEFAULT_SLIDING_CONTROL,
+};
 use std::time::Instant;
 
 fn main() -> spermsim::Result<()> {
@@ -13,7 +17,8 @@ fn main() -> spermsim::Result<()> {
         args.get(i).and_then(|s| s.parse().ok()).unwrap_or(default)
     };
     let secs = arg(1, 1.0);
-    let control = args.get(2).map(|s| s == "curvature").unwrap_or(false);
+    let law = args.get(2).map(String::as_str).unwrap_or("travelling");
+    let control = law == "curvature";
     let mu = arg(3, 1.02e-3);
     let m0 = arg(4, 1.5e-16);
     let cell = spermsim::morphology::preset("A").unwrap().cell;
@@ -26,6 +31,8 @@ fn main() -> spermsim::Result<()> {
             time_constant_s: arg(6, 5e-4),
             steepness: 4.0,
         };
+    } else if law == "sliding" {
+        cfg.dynein = DEFAULT_SLIDING_CONTROL;
     } else if let Dynein::Travelling { moment_n_m, .. } = &mut cfg.dynein {
         *moment_n_m = m0;
     }
