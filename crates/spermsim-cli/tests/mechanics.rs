@@ -37,6 +37,18 @@ fn beat(dir: &Path, table: &str) -> Output {
         .unwrap()
 }
 
+/// `spermsim run CFG --out OUT --quiet`, asserted successful; its `summary.json`.
+fn run_summary(cfg: &Path, out: &Path) -> serde_json::Value {
+    let o = bin()
+        .args(["run", cfg.to_str().unwrap(), "--out"])
+        .arg(out)
+        .arg("--quiet")
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    json(&out.join("summary.json"))
+}
+
 #[test]
 fn beat_command_builds_the_emergent_beat() {
     let d = scratch("beat");
@@ -84,14 +96,7 @@ fn run_swims_with_the_emergent_beat_in_its_fluid() {
             ),
         )
         .unwrap();
-        let o = bin()
-            .args(["run", cfg.to_str().unwrap(), "--out"])
-            .arg(d.join("out"))
-            .arg("--quiet")
-            .output()
-            .unwrap();
-        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-        let s = json(&d.join("out/summary.json"));
+        let s = run_summary(&cfg, &d.join("out"));
         let m = &s["measures"];
         println!("μ = {mu:e}: {m}");
         assert!((m["beat_frequency_hz"].as_f64().unwrap() - 20.0).abs() < 1e-6);
@@ -165,14 +170,7 @@ fn run_and_study_swim_with_the_3d_emergent_beat() {
         ),
     )
     .unwrap();
-    let o = bin()
-        .args(["run", cfg.to_str().unwrap(), "--out"])
-        .arg(d.join("out"))
-        .arg("--quiet")
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let m = &json(&d.join("out/summary.json"))["measures"];
+    let m = &run_summary(&cfg, &d.join("out"))["measures"];
     println!("run: {m}");
     assert!((m["beat_frequency_hz"].as_f64().unwrap() - 12.0).abs() < 1e-6);
     assert!(m["linear_velocity_um_s"].as_f64().unwrap() > 5.0);
