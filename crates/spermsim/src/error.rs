@@ -43,6 +43,11 @@ pub enum Error {
         /// Details, including where/when it failed.
         why: String,
     },
+    /// The active flagellum does not beat: a physical outcome of the load (too little motor
+    /// moment for its length, head and fluid), not a failure of the stepper. Callers that
+    /// tabulate loads turn it into a row without a beat.
+    #[error("no sustained oscillation: {0}")]
+    NoOscillation(String),
     /// A requested method does not apply to this input.
     #[error("{0}")]
     Unsupported(String),

@@ -13,7 +13,7 @@
 //! the period is the mean of the last three, and the cycle counts as settled when those differ
 //! by less than `settle_tolerance` (otherwise a warning is returned, not an error). A mid
 //! curvature whose peak-to-peak stays below 1e-4 rad/L is a rod at rest (its crossings are the
-//! stepper's noise): that is the error "no sustained oscillation", not a beat.
+//! stepper's noise): that is [`Error::NoOscillation`], not a beat.
 //!
 //! **Measures** (all over the sampled period):
 //! * frequency 1/T;
@@ -209,14 +209,11 @@ pub fn limit_cycle(
                 let ups = upward_crossings(&samples, floor);
                 let k = ups.len();
                 if k < 3 {
-                    return Err(Error::Numerical {
-                        method: "limit cycle".into(),
-                        why: format!(
-                            "no sustained oscillation: {k} upward crossings of the mid-flagellum \
-                             curvature in {:.3} s after {:.3} s of settling",
-                            opts.max_probe_s, opts.settle_s
-                        ),
-                    });
+                    return Err(Error::NoOscillation(format!(
+                        "{k} upward crossings of the mid-flagellum curvature in {:.3} s after \
+                         {:.3} s of settling",
+                        opts.max_probe_s, opts.settle_s
+                    )));
                 }
                 let p: Vec<f64> = (1..k).map(|i| ups[i] - ups[i - 1]).collect();
                 let mean = p.iter().sum::<f64>() / p.len() as f64;

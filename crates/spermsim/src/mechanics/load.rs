@@ -110,9 +110,7 @@ pub fn load_response(
                 Ok(c) => c,
                 // A quiescent flagellum is a result of the load (not a failure of the table):
                 // a row without a beat, the reason in its warnings.
-                Err(Error::Numerical { method, why })
-                    if method == "limit cycle" && why.starts_with("no sustained oscillation") =>
-                {
+                Err(e @ Error::NoOscillation(_)) => {
                     return Ok(LoadResponseRow {
                         id: id.clone(),
                         viscosity_factor: factor,
@@ -123,7 +121,7 @@ pub fn load_response(
                         wavelength_um: f64::NAN,
                         base_to_tip: false,
                         speed_um_s: f64::NAN,
-                        warnings: vec![why],
+                        warnings: vec![e.to_string()],
                     })
                 }
                 Err(e) => return Err(e),
