@@ -333,8 +333,7 @@ pub fn limit_cycle(
     })
 }
 
-/// Upward crossings of the samples' own mean, linearly interpolated (s).
-/// Upward crossings of the samples' mean; none when their peak-to-peak is below `floor` (a rod
+/// Upward crossings of the samples' own mean, linearly interpolated (s); none when their peak-to-peak is below `floor` (a rod
 /// at rest whose curvature only carries the stepper's noise is not beating).
 fn upward_crossings(samples: &[(f64, f64)], floor: f64) -> Vec<f64> {
     let (lo, hi) = samples

@@ -37,7 +37,7 @@
 //! (−d1, −d2, t) of the rod frame, which is (ŷ, −ẑ, −x̂) at the base as [`crate::beat::base_frame`].
 
 use super::emergent::Series;
-use super::rod3d::{so3_coefficients, BendingPlane, Rod3dConfig, Rod3dState, Simulation3d};
+use super::rod3d::{bend_maps, BendingPlane, Rod3dConfig, Rod3dState, Simulation3d};
 use super::{CycleOptions, Dynein};
 use crate::beat::{BeatModel, BeatState};
 use crate::error::{Error, Result};
@@ -108,23 +108,11 @@ fn chain_nodes(bends: &[[f64; 2]], ds: f64) -> Vec<DVec3> {
     let mut out = Vec::with_capacity(bends.len() + 1);
     out.push(r);
     for b in bends {
-        d *= exp_so3(DVec3::new(0.0, b[0], b[1]));
+        d *= bend_maps(b[0], b[1]).0;
         r += ds * d.x_axis;
         out.push(r);
     }
     out
-}
-
-/// exp(φ̂) for φ = (0, a, b).
-fn exp_so3(phi: DVec3) -> DMat3 {
-    let (pa, pb) = (phi.y, phi.z);
-    let th2 = pa * pa + pb * pb;
-    let (ca, cb, _) = so3_coefficients(th2);
-    DMat3::from_cols(
-        DVec3::new(1.0 - cb * th2, ca * pb, -ca * pa),
-        DVec3::new(-ca * pb, 1.0 - cb * pb * pb, cb * pa * pb),
-        DVec3::new(ca * pa, cb * pa * pb, 1.0 - cb * pa * pa),
-    )
 }
 
 /// Base-frame vector → body (head) frame: a half turn about z.
@@ -331,20 +319,12 @@ impl BeatModel for EmergentBeat3d {
         st.frames[0] = material(d);
         for k in 0..n {
             let ([pa, pb], [pad, pbd]) = self.bend(k, t);
-            let th2 = pa * pa + pb * pb;
-            let (ca, cb, cc) = so3_coefficients(th2);
-            // Columns y, z of J_l(φ) and of exp(φ̂), φ = (0, a, b) (as in the rod's kinematics).
-            let jy = DVec3::new(-cb * pb, 1.0 - cc * pb * pb, cc * pa * pb);
-            let jz = DVec3::new(cb * pa, cc * pa * pb, 1.0 - cc * pa * pa);
+            // The rod's own chain and spin (rod3d::bend_maps).
+            let (e, jy, jz) = bend_maps(pa, pb);
             om += d * jy * pad + d * jz * pbd;
             if k > 0 {
-                st.frames[k] = material(d * exp_so3(DVec3::new(0.0, 0.5 * pa, 0.5 * pb)));
+                st.frames[k] = material(d * bend_maps(0.5 * pa, 0.5 * pb).0);
             }
-            let e = DMat3::from_cols(
-                DVec3::new(1.0 - cb * th2, ca * pb, -ca * pa),
-                DVec3::new(-ca * pb, 1.0 - cb * pb * pb, cb * pa * pb),
-                DVec3::new(ca * pa, cb * pa * pb, 1.0 - cb * pa * pa),
-            );
             d *= e;
             let tk = d.x_axis;
             v += self.ds * om.cross(tk);

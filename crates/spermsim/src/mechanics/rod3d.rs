@@ -186,7 +186,7 @@ struct Eval {
 
 /// The coefficients of exp(φ̂) = I + A φ̂ + B φ̂² and of the left Jacobian of SO(3),
 /// J_l(φ) = I + B φ̂ + C φ̂²: A = sin θ/θ, B = (1 − cos θ)/θ², C = (θ − sin θ)/θ³, from θ².
-pub(super) fn so3_coefficients(th2: f64) -> (f64, f64, f64) {
+fn so3_coefficients(th2: f64) -> (f64, f64, f64) {
     if th2 < 0.25 {
         // Taylor series in θ² to θ¹²: truncation error < 1e-16 for θ < ½ (the joint bends
         // here are ≲ 0.1 rad), no trigonometry.
@@ -229,6 +229,23 @@ pub(super) fn so3_coefficients(th2: f64) -> (f64, f64, f64) {
         let (s, co) = th.sin_cos();
         (s / th, (1.0 - co) / th2, (th - s) / (th2 * th))
     }
+}
+
+/// For a joint bend φ = (0, a, b) (rad): exp(φ̂) and the y, z columns of the left Jacobian
+/// J_l(φ) (coefficients of [`so3_coefficients`]; with φ̂² = φφᵀ − θ²I the entries are written
+/// out). The rod's chain D_k = D_{k−1} exp(φ̂_k) and its spin Ω_k = Ω_{k−1} + D_{k−1} J_l φ̇_k
+/// (Bishop-frame kinematics, module docs) use both; the 3D emergent beat replays them.
+pub(super) fn bend_maps(pa: f64, pb: f64) -> (DMat3, DVec3, DVec3) {
+    let th2 = pa * pa + pb * pb;
+    let (ca, cb, cc) = so3_coefficients(th2);
+    let exp = DMat3::from_cols(
+        DVec3::new(1.0 - cb * th2, ca * pb, -ca * pa),
+        DVec3::new(-ca * pb, 1.0 - cb * pb * pb, cb * pa * pb),
+        DVec3::new(ca * pa, cb * pa * pb, 1.0 - cb * pa * pa),
+    );
+    let jy = DVec3::new(-cb * pb, 1.0 - cc * pb * pb, cc * pa * pb);
+    let jz = DVec3::new(cb * pa, cc * pa * pb, 1.0 - cc * pa * pa);
+    (exp, jy, jz)
 }
 
 /// Reusable buffers of [`Rod3::kinematics`]: segments, nodes, joint drag forces.
@@ -305,20 +322,13 @@ impl Rod3 {
         let mut v = v0;
         let mut x = r0;
         for k in 0..n {
-            // φ = (0, a, b) in the frame D = D_{k−1}; with φ̂² = φφᵀ − θ²I the columns of
-            // exp(φ̂) and of J_l(φ) (y, z only) are written out.
+            // φ = (0, a, b) in the frame D = D_{k−1}.
             let (pa, pb) = (y[o + 2 * k], y[o + 2 * k + 1]);
             let (pad, pbd) = (yd[o + 2 * k], yd[o + 2 * k + 1]);
-            let th2 = pa * pa + pb * pb;
-            let (ca, cb, cc) = so3_coefficients(th2);
-            let jy = DVec3::new(-cb * pb, 1.0 - cc * pb * pb, cc * pa * pb);
-            let jz = DVec3::new(cb * pa, cc * pa * pb, 1.0 - cc * pa * pa);
+            let (e, jy, jz) = bend_maps(pa, pb);
             let (ay, az) = (d * jy, d * jz);
             om += ay * pad + az * pbd;
-            let ex = DVec3::new(1.0 - cb * th2, ca * pb, -ca * pa);
-            let ey = DVec3::new(-ca * pb, 1.0 - cb * pb * pb, cb * pa * pb);
-            let ez = DVec3::new(ca * pa, cb * pa * pb, 1.0 - cb * pa * pa);
-            d = DMat3::from_cols(d * ex, d * ey, d * ez);
+            d *= e;
             let t = d.x_axis;
             let w = om.cross(t);
             let (cn, ct) = (self.cn[k], self.ct[k]);
