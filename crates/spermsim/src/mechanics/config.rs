@@ -485,20 +485,9 @@ impl ElastohydrodynamicParams {
             HeadDrag::for_cell(cell, &r)?,
             self.dynein()?,
         )?;
-        // The centroid of a head that is symmetric about its long axis comes from a surface
-        // mesh ~1e-23 m off that axis; the stepper's error control amplifies such a seed into
-        // out-of-plane motion at the tolerance level (6e-5 L at rtol 1e-4, docs/mechanics.md),
-        // so offsets below 1e-6 of the head length are roundoff and are put on the axis.
-        let mut head = HeadDrag3d::for_cell(cell, &r)?;
-        let tiny = 1e-6 * cell.head.length_um * 1e-6;
-        for c in &mut head.centroid_m[1..] {
-            if c.abs() < tiny {
-                *c = 0.0;
-            }
-        }
         Ok(Rod3dConfig {
             filament: planar.filament,
-            base: Base3d::Free(head),
+            base: Base3d::Free(HeadDrag3d::for_cell(cell, &r)?),
             dynein: planar.dynein,
             plane,
         })

@@ -84,11 +84,22 @@ impl HeadDrag3d {
     /// The head of `cell` from a 6×6 resistance about its centroid in the body frame, placed
     /// where the swimmer places it ([`crate::beat::flagellum_base`]), like
     /// [`super::HeadDrag::for_cell`] but keeping every row.
+    ///
+    /// The centroid of a head that is symmetric about its long axis comes from a surface mesh
+    /// ~1e-23 m off that axis; the stepper's error control amplifies such a seed into
+    /// out-of-plane motion at the tolerance level (6e-5 L at rtol 1e-4, docs/mechanics.md), so
+    /// lateral offsets below 1e-6 of the head length are roundoff and are put on the axis.
     pub fn for_cell(cell: &CellParams, r: &Resistance) -> Result<Self> {
-        let base = crate::beat::flagellum_base(cell)?;
+        let mut centroid_m = (-crate::beat::flagellum_base(cell)?).to_array();
+        let tiny = 1e-6 * cell.head.length_um * 1e-6;
+        for c in &mut centroid_m[1..] {
+            if c.abs() < tiny {
+                *c = 0.0;
+            }
+        }
         Ok(HeadDrag3d {
             matrix: r.matrix,
-            centroid_m: (-base).to_array(),
+            centroid_m,
         })
     }
 
