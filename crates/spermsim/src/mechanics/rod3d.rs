@@ -246,6 +246,9 @@ fn so3_coefficients(th2: f64) -> (f64, f64, f64) {
 /// J_l(φ) (coefficients of [`so3_coefficients`]; with φ̂² = φφᵀ − θ²I the entries are written
 /// out). The rod's chain D_k = D_{k−1} exp(φ̂_k) and its spin Ω_k = Ω_{k−1} + D_{k−1} J_l φ̇_k
 /// (Bishop-frame kinematics, module docs) use both; the 3D emergent beat replays them.
+/// (`inline(always)`: called once per joint in every residual; left to the compiler it is not
+/// inlined across the 15-value return and the 3D benchmark is 5 % slower, 12.9 vs 12.2 s.)
+#[inline(always)]
 pub(super) fn bend_maps(pa: f64, pb: f64) -> (DMat3, DVec3, DVec3) {
     let th2 = pa * pa + pb * pb;
     let (ca, cb, cc) = so3_coefficients(th2);
