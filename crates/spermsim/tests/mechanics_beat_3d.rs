@@ -293,7 +293,9 @@ fn twisted_bending_plane_gives_a_rolling_beat_that_swims_like_the_rod() {
     assert!(ev.abs() < 0.02, "speed {ev}");
     // A positive twist (q > 0) rolls the head right-handed about +x (from +y towards +z).
     assert!(cycle.roll_rate_rad_s > 0.5, "{}", cycle.roll_rate_rad_s);
-    assert!(er.abs() < 0.05, "roll {er}");
+    // Measured −6.1e-4 (the speed: +8.4e-3, the swimmer's node drag against the rod's
+    // segment drag); the roll bound keeps an 8× margin.
+    assert!(er.abs() < 5e-3, "roll {er}");
 }
 
 /// A bending plane rotating at f/2 in the head frame: the shape repeats after two beat periods
