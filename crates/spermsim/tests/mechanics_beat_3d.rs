@@ -207,7 +207,8 @@ fn planar_limit_reproduces_the_planar_emergent_beat() {
         tight < 2e-5,
         "nodes differ by {tight:e} L at tight tolerances"
     );
-    assert!((qc.speed_m_s / pc.speed_m_s - 1.0).abs() < 1e-3);
+    // Measured 3.5e-5 (28.6921 vs 28.6931 µm/s).
+    assert!((qc.speed_m_s / pc.speed_m_s - 1.0).abs() < 2e-4);
 }
 
 /// A bending plane twisting along s (one turn over the flagellum): the shape leaves the head's
