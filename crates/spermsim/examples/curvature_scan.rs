@@ -62,10 +62,7 @@ fn main() -> spermsim::Result<()> {
                 }
             };
             let cfg = RodConfig::for_cell(&cell, n, mu, head, dynein).unwrap();
-            let angles: Vec<f64> = (0..n)
-                .map(|k| 0.05 * (6.0 * k as f64 / n as f64).sin())
-                .collect();
-            let act: Vec<f64> = (0..n).map(|k| if k < n / 2 { 0.9 } else { 0.1 }).collect();
+            let (angles, act) = spermsim::mechanics::config::initial_perturbation(n);
             let clock = std::time::Instant::now();
             match limit_cycle(&cfg, &angles, Some(&act), &CycleOptions::default()) {
                 Ok(c) => format!(

@@ -432,10 +432,8 @@ fn curvature_controlled_beat(viscosity: f64, angles: &[f64], activity: &[f64]) -
 
 #[test]
 fn curvature_control_self_organises_a_unique_limit_cycle() {
-    let a1: Vec<f64> = (0..N)
-        .map(|k| 0.05 * (6.0 * k as f64 / N as f64).sin())
-        .collect();
-    let p1: Vec<f64> = (0..N).map(|k| if k < N / 2 { 0.9 } else { 0.1 }).collect();
+    // The library's start (the load table's and the [beat] build's), and a different one.
+    let (a1, p1) = spermsim::mechanics::config::initial_perturbation(N);
     let a2: Vec<f64> = (0..N).map(|k| -0.02 * k as f64 / N as f64).collect();
     let p2: Vec<f64> = vec![0.3; N];
     let mu = spermsim::units::SALINE_VISCOSITY_PA_S;

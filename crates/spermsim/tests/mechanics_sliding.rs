@@ -100,10 +100,8 @@ fn cycle(dynein: Dynein, mu: f64, angles: &[f64], activity: &[f64]) -> LimitCycl
 #[test]
 fn sliding_control_beats_base_to_tip_on_a_unique_limit_cycle() {
     assert_eq!(DEFAULT_CURVATURE_CONTROL, DEFAULT_SLIDING_CONTROL);
-    let a1: Vec<f64> = (0..N)
-        .map(|k| 0.05 * (6.0 * k as f64 / N as f64).sin())
-        .collect();
-    let p1: Vec<f64> = (0..N).map(|k| if k < N / 2 { 0.9 } else { 0.1 }).collect();
+    // The library's start (the load table's and the [beat] build's), and a different one.
+    let (a1, p1) = spermsim::mechanics::config::initial_perturbation(N);
     let a2: Vec<f64> = (0..N).map(|k| -0.02 * k as f64 / N as f64).collect();
     let p2: Vec<f64> = vec![0.3; N];
     let mu = SALINE_VISCOSITY_PA_S;
