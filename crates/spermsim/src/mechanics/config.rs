@@ -212,38 +212,33 @@ fn given(field: &str, v: Option<f64>, to_si: f64, default: f64) -> Result<f64> {
     }
 }
 
+/// A key that belongs to another mode: `beat.{field}` given while `{key}` is not `{mode}` is
+/// an error naming the key and the mode it is for.
+fn only_for(field: &str, given: bool, key: &str, mode: &str) -> Result<()> {
+    if given {
+        Err(Error::param(
+            format!("beat.{field}"),
+            "given",
+            format!("only for {key} = \"{mode}\""),
+        ))
+    } else {
+        Ok(())
+    }
+}
+
 impl ElastohydrodynamicParams {
     /// The dynein of these parameters (SI), validated; keys of the other control mode are
     /// errors naming the key.
     pub fn dynein(&self) -> Result<Dynein> {
         self.check_rod_keys()?;
-        let only = |field: &str, given: bool, mode: &str| -> Result<()> {
-            if given {
-                Err(Error::param(
-                    format!("beat.{field}"),
-                    "given",
-                    format!("only for control = \"{mode}\""),
-                ))
-            } else {
-                Ok(())
-            }
-        };
+        let only = |field: &str, given: bool, mode: &str| only_for(field, given, "control", mode);
         match self.control {
             Control::Curvature => {
                 only("frequency_hz", self.frequency_hz.is_some(), "prescribed")?;
                 only("wavelength_um", self.wavelength_um.is_some(), "prescribed")?;
                 let feedback = self.feedback.unwrap_or_default();
-                let only_feedback = |field: &str, given: bool, mode: &str| -> Result<()> {
-                    if given {
-                        Err(Error::param(
-                            format!("beat.{field}"),
-                            "given",
-                            format!("only for feedback = \"{mode}\""),
-                        ))
-                    } else {
-                        Ok(())
-                    }
-                };
+                let only_feedback =
+                    |field: &str, given: bool, mode: &str| only_for(field, given, "feedback", mode);
                 let (m0, kc, tau, beta) = match feedback {
                     Feedback::Sliding => {
                         let Dynein::SlidingControl {
@@ -409,13 +404,7 @@ impl ElastohydrodynamicParams {
                     ("plane_twist_rad_per_um", self.plane_twist_rad_per_um),
                     ("plane_rotation_hz", self.plane_rotation_hz),
                 ] {
-                    if v.is_some() {
-                        return Err(Error::param(
-                            format!("beat.{field}"),
-                            "given",
-                            "only for rod = \"3d\"",
-                        ));
-                    }
+                    only_for(field, v.is_some(), "rod", "3d")?;
                 }
                 Ok(())
             }
