@@ -392,11 +392,10 @@ fn resampling_a_continuous_track() {
 // ---------------------------------------------------------------- real data
 
 fn casa_tracks_dir() -> PathBuf {
-    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data/casa-tracks");
+    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/data/casa-tracks");
     assert!(
         dir.join("README.md").exists(),
-        "real CASA tracks missing: expected {} (the repository's sibling `shared/` folder, as \
-         /work/main beside /work/shared)",
+        "real CASA tracks missing: expected {} (carried in the repository, MIT licence beside them)",
         dir.display()
     );
     dir

@@ -7,7 +7,7 @@
 //! numerical details (window of the average path, time base, ALH algorithm) differ between
 //! instruments, so every such choice here is an option with a documented default. The defaults
 //! follow OpenCASA (Alquézar-Baeta et al., PLoS Comput. Biol. 15, e1006691, 2019), whose
-//! conventions also reproduce the 990 peer-measured tracks in `shared/data/casa-tracks`.
+//! conventions also reproduce the 990 peer-measured tracks in `crates/spermsim/tests/data/casa-tracks`.
 //!
 //! Definitions (n track points p₀…p_{n−1} at times t₀…t_{n−1}, window w, T = t_{n−1} − t₀):
 //! * VCL = Σ|p_{i+1} − p_i| / T (curvilinear velocity);
@@ -48,7 +48,7 @@ use serde::{Deserialize, Deserializer, Serialize};
 #[serde(rename_all = "snake_case")]
 pub enum VapTimeBase {
     /// The average path's own duration, (n − w)/f for frames at rate f (OpenCASA and the peer
-    /// tool of `shared/data/casa-tracks`).
+    /// tool of `crates/spermsim/tests/data/casa-tracks`).
     #[default]
     AveragePath,
     /// The full track's duration, (n − 1)/f, as VCL and VSL.
