@@ -36,6 +36,8 @@ enum Command {
     Study(commands::study::Args),
     /// Parameter and morphology sweeps, locally or as a Slurm job array, in one table.
     Sweep(commands::sweep::Args),
+    /// The interactive 3D page (viewer.html) of a run directory, rebuilt from its files.
+    View(commands::view::Args),
 }
 
 fn run(cli: Cli) -> anyhow::Result<()> {
@@ -49,6 +51,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Beat(a) => commands::beat::run(&a),
         Command::Study(a) => commands::study::run(&a),
         Command::Sweep(a) => commands::sweep::run(&a),
+        Command::View(a) => commands::view::run(&a),
     }
 }
 

@@ -10,3 +10,4 @@ pub mod run;
 pub mod run_config;
 pub mod study;
 pub mod sweep;
+pub mod view;

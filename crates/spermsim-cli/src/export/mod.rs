@@ -13,6 +13,7 @@ mod obj;
 pub mod output_dir;
 pub mod pvd;
 mod stl;
+pub mod viewer;
 mod vtu;
 
 use anyhow::{Context, Result};
