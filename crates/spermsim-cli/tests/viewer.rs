@@ -245,3 +245,46 @@ fn the_page_draws_the_cell_and_plays_in_headless_chromium() {
     assert!(s["frames"].as_u64().unwrap() >= 2, "{s}");
     assert!(s["t"].as_f64().unwrap() > 0.05, "time did not advance: {s}");
 }
+
+#[test]
+fn a_study_writes_its_models_side_by_side() {
+    let dir = scratch("study");
+    let out = dir.join("study");
+    let o = bin()
+        .args([
+            "study",
+            "--cells",
+            "A,O",
+            "--population",
+            "0",
+            "--sensitivity",
+            "none",
+            "--direct",
+            "none",
+            "--quiet",
+            "--out",
+        ])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let html = std::fs::read_to_string(out.join("viewer.html")).unwrap();
+    assert!(html.len() < 5_000_000, "{} bytes", html.len());
+    let start = html.find("id=\"data\">").unwrap() + "id=\"data\">".len();
+    let end = start + html[start..].find("</script>").unwrap();
+    let data: serde_json::Value = serde_json::from_str(&html[start..end]).unwrap();
+    let models = data["models"].as_array().unwrap();
+    assert_eq!(models.len(), 2);
+    assert_eq!(models[0]["id"], "A");
+    assert_eq!(models[1]["id"], "O");
+    // One body-frame period of the flagellum, posed by the head at about 12 instants per
+    // period (a whole number of the run's steps apart).
+    assert_eq!(models[0]["period_s"].as_f64().unwrap(), 0.05);
+    assert_eq!(models[0]["phases"], 32);
+    let poses = models[0]["t"].as_str().unwrap().len() * 3 / 4 / 4;
+    let per_period = poses as f64 / (17.0 / 0.05);
+    assert!(
+        (10.0..=14.0).contains(&per_period),
+        "{poses} poses for 17 s"
+    );
+}

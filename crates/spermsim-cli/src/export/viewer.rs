@@ -166,26 +166,18 @@ fn node_indices(n: usize, stride: usize) -> Vec<usize> {
     idx
 }
 
-/// Sample indices of `t` spaced by at least `dt` (the first and last always).
+/// Indices of the uniformly spaced samples `t` every `stride` samples, the stride the nearest
+/// to `dt` and large enough for at most `max` samples: the page interpolates on a uniform grid.
 fn sample_indices(t: &[f64], dt: f64, max: usize) -> Vec<usize> {
     let n = t.len();
-    if n == 0 {
-        return Vec::new();
+    if n < 2 {
+        return (0..n).collect();
     }
-    let span = t[n - 1] - t[0];
-    let dt = dt.max(span / max.max(2) as f64);
-    let mut out = vec![0];
-    let mut next = t[0] + dt;
-    for (k, &tk) in t.iter().enumerate().skip(1) {
-        if tk + 1e-12 >= next {
-            out.push(k);
-            next = tk + dt;
-        }
-    }
-    if *out.last().unwrap() != n - 1 {
-        out.push(n - 1);
-    }
-    out
+    let h = t[1] - t[0];
+    let stride = ((dt / h).round() as usize)
+        .max(n.div_ceil(max.max(2)))
+        .max(1);
+    (0..n).step_by(stride).collect()
 }
 
 fn poses_b64(t: &[f64], poses: &[Pose], idx: &[usize]) -> (String, String, String) {
@@ -386,6 +378,85 @@ pub fn head_of(
     head_surface(cell, body, opts.head_resolution)
 }
 
+/// The panel's measures of a swim: its speed and beat, and the CASA of its projected path.
+pub fn swim_measures(
+    m: &spermsim::swim::SwimMeasures,
+    casa: Option<&spermsim::analysis::casa::CasaMeasures>,
+) -> Vec<(String, String)> {
+    let mut out = vec![
+        (
+            "progression speed".to_string(),
+            format!("{:.1} µm/s", m.linear_velocity_um_s),
+        ),
+        (
+            "beat frequency".to_string(),
+            format!("{:.1} Hz", m.beat_frequency_hz),
+        ),
+        (
+            "head roll".to_string(),
+            format!("{:.2} Hz", m.head_rotation_frequency_hz),
+        ),
+    ];
+    if let Some(c) = casa {
+        for (k, v) in [
+            ("VCL", format!("{:.1} µm/s", c.vcl_um_s)),
+            ("VSL", format!("{:.1} µm/s", c.vsl_um_s)),
+            ("VAP", format!("{:.1} µm/s", c.vap_um_s)),
+            ("LIN", format!("{:.2}", c.lin)),
+            ("ALH", format!("{:.2} µm", c.alh_mean_um)),
+            ("BCF", format!("{:.1} Hz", c.bcf_hz)),
+        ] {
+            out.push((k.to_string(), v));
+        }
+    }
+    out
+}
+
+/// Rows between a study's models (µm): a tail length and a half apart.
+pub const STUDY_SPACING_UM: f64 = 80.0;
+
+/// The page of a study: its models side by side, each from its own start, chosen from a list.
+pub fn study_scene(
+    result: &spermsim::study::StudyResult,
+    opts: &ViewerOptions,
+) -> Result<ViewerScene> {
+    let models = result
+        .models
+        .iter()
+        .map(|m| {
+            ViewerModel::from_swim(
+                &m.id,
+                &m.name,
+                &m.model,
+                &m.trajectory.t,
+                &m.trajectory.poses,
+                swim_measures(&m.measures, m.casa.measured()),
+                opts,
+            )
+        })
+        .collect::<Result<Vec<_>>>()?;
+    let duration = result
+        .models
+        .first()
+        .and_then(|m| m.trajectory.t.last().copied())
+        .unwrap_or(0.0);
+    Ok(ViewerScene {
+        title: format!(
+            "The study's {} models: {:.1} s of free swimming",
+            models.len(),
+            duration
+        ),
+        note: format!(
+            "Each model from its own start, rows {STUDY_SPACING_UM:.0} µm apart; the flagellum \
+             over one body-frame beat period posed by the head ({} poses per period).",
+            opts.poses_per_period
+        ),
+        walls_z_um: Vec::new(),
+        spacing_um: STUDY_SPACING_UM,
+        models,
+    })
+}
+
 /// The page's HTML for `scene`.
 pub fn render(scene: &ViewerScene) -> Result<String> {
     // `</` cannot appear inside a script element; JSON allows `<\/` for it.
@@ -421,15 +492,16 @@ mod tests {
     use super::*;
 
     #[test]
-    fn samples_keep_first_and_last_and_respect_the_spacing() {
+    fn samples_are_uniform_and_respect_the_cap() {
         let t: Vec<f64> = (0..=1000).map(|k| k as f64 * 1e-3).collect();
         let idx = sample_indices(&t, 0.01, 10_000);
         assert_eq!(idx[0], 0);
         assert_eq!(*idx.last().unwrap(), 1000);
         assert_eq!(idx.len(), 101);
+        assert!(idx.windows(2).all(|w| w[1] - w[0] == 10));
         // A cap on the count coarsens the spacing.
         let capped = sample_indices(&t, 0.001, 50);
-        assert!(capped.len() <= 52, "{}", capped.len());
+        assert!(capped.len() <= 50, "{}", capped.len());
         assert_eq!(node_indices(101, 2).len(), 51);
         assert_eq!(*node_indices(100, 2).last().unwrap(), 99);
     }

@@ -145,7 +145,7 @@ pub struct Args {
     /// with `--beat elastohydrodynamic`.
     #[arg(long)]
     pub load_response: bool,
-    /// Skip the videos and the ParaView series.
+    /// Skip the videos, the ParaView series and the interactive 3D page (viewer.html).
     #[arg(long)]
     pub no_videos: bool,
     /// No progress bar and no closing summary.
@@ -446,6 +446,9 @@ fn execute(a: &Args, cfg: &StudyConfig, dir: &Path) -> Result<String> {
         let t = Instant::now();
         bar.stage("videos", figures::VIDEOS as u64);
         videos = figures::write_videos(dir, &study, &|| bar.inc())?;
+        let opts = crate::export::viewer::ViewerOptions::default();
+        let scene = crate::export::viewer::study_scene(&study, &opts)?;
+        crate::export::viewer::write(&dir.join("viewer.html"), &scene).context("viewer.html")?;
         timings.push(("videos".into(), t.elapsed().as_secs_f64()));
     }
     bar.bar.finish_and_clear();
