@@ -9,8 +9,8 @@
 //! Writes into DIR: `waveform.csv` (snapshots over one period, in the import format, so it can
 //! be fed back with `--beat`), `beat.json` (`beat_frequency_hz`, `max_amplitude_um`,
 //! `flagellar_wavelength_um`, context and warnings) and the plots. DIR is checked before any
-//! work ([`crate::export::output_dir`]: replaced only when it is a previous `spermsim beat`
-//! output, or with `--force`), everything is written into a staging sibling and swapped in at
+//! work ([`crate::export::output_dir`]: written into only when it is empty or a previous
+//! `spermsim beat` output, or with `--force`; only spermsim's files are ever replaced), everything is written into a staging sibling and swapped in at
 //! the end, so a failed or interrupted run never leaves a complete-looking DIR or loses the
 //! previous one. The counts the options imply (snapshots, snapshots × nodes) are checked
 //! against [`spermsim::limits`] before the beat is sampled, and the measured beat is checked
@@ -42,16 +42,18 @@ pub struct BeatArgs {
     /// Beat: TOML file with a `[beat]` table, or a waveform CSV (t_s,s_um,x_um,y_um,z_um).
     #[arg(long)]
     pub beat: Option<PathBuf>,
-    /// Output directory. An existing one is replaced only when it is a previous `spermsim beat`
-    /// output (only the files spermsim wrote are removed); anything else is refused.
+    /// Output directory (created; a previous `spermsim beat` output in it is replaced, any
+    /// other non-empty directory is refused without `--force`). Only the files spermsim
+    /// writes are ever replaced: every other file and folder in it is kept.
     #[arg(long)]
     pub out: PathBuf,
     /// Snapshots per period written to waveform.csv and used for the measures (8 … 100 000,
     /// and at most 5·10⁶ snapshots × nodes).
     #[arg(long, default_value_t = 200)]
     pub snapshots: usize,
-    /// Replace --out even when it is not a previous `spermsim beat` output (its contents are
-    /// deleted). Never replaces a symbolic link or a device.
+    /// Write into `--out` even if it is not a previous `spermsim beat` output. spermsim's
+    /// files replace same-named files; every other file and folder in it is kept, and a
+    /// file, link or device at `--out` is never replaced.
     #[arg(long)]
     pub force: bool,
 }

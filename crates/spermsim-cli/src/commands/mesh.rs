@@ -27,11 +27,13 @@ pub struct Args {
     #[arg(long, value_enum, default_value = "stl")]
     pub format: MeshFormat,
     /// Output file (default: `<cell name>.<format extension>` in the current directory, the
-    /// name made safe for a file name). An existing file is replaced only when spermsim wrote it.
+    /// name made safe for a file name). An existing file is replaced only when spermsim wrote
+    /// it; no other file or folder is touched.
     #[arg(long)]
     pub out: Option<PathBuf>,
-    /// Replace --out even when spermsim did not write it. Never replaces a directory, a
-    /// symbolic link or a device.
+    /// Replace the file `--out` names even when spermsim did not write it (the one file
+    /// spermsim writes; nothing else is touched). Never replaces a directory, a symbolic link
+    /// or a device.
     #[arg(long)]
     pub force: bool,
     /// Include the 9+2 axonemal filaments as inner shells.

@@ -30,12 +30,13 @@ use std::path::{Path, PathBuf};
 /// Arguments of `spermsim run`.
 #[derive(Debug, Parser)]
 pub struct Args {
-    /// Run config (TOML); see `--example-config` and docs/config.md.
-    #[arg(required_unless_present = "example_config")]
+    /// Run config (TOML; required); see `--example-config` and docs/config.md.
+    #[arg(required_unless_present = "example_config", value_name = "CONFIG")]
     pub config: Option<PathBuf>,
-    /// Output directory (created; a previous `spermsim run` output is replaced, anything else
-    /// is refused without `--force`).
-    #[arg(long, required_unless_present = "example_config")]
+    /// Output directory (required; created; a previous `spermsim run` output in it is
+    /// replaced, any other non-empty directory is refused without `--force`). Only the files
+    /// spermsim writes are ever replaced: every other file and folder in it is kept.
+    #[arg(long, required_unless_present = "example_config", value_name = "DIR")]
     pub out: Option<PathBuf>,
     /// No progress bar.
     #[arg(long)]
@@ -43,8 +44,9 @@ pub struct Args {
     /// Print a commented example config and exit.
     #[arg(long)]
     pub example_config: bool,
-    /// Replace `--out` even if it is not a previous `spermsim run` output (never a link or a
-    /// device; the files in it that spermsim did not write are kept).
+    /// Write into `--out` even if it is not a previous `spermsim run` output. spermsim's
+    /// files replace same-named files; every other file and folder in it is kept, and a
+    /// file, link or device at `--out` is never replaced.
     #[arg(long)]
     pub force: bool,
 }

@@ -1,26 +1,36 @@
 //! Safe outputs: `--out` is checked before any work, results are staged and committed at the
 //! end, and nothing spermsim did not write is ever deleted.
 //!
+//! **The one rule.** spermsim replaces only the files it writes. Every other file and folder
+//! in `--out` — the user's notes, a `sub/` folder, files left in spermsim's own subfolders —
+//! is kept, with or without `--force`. `--force` only widens *which directories* may be
+//! written into and lets spermsim's new files replace same-named files it did not write; it
+//! never removes anything else, and never replaces a folder by a file or a file by a folder.
+//!
 //! **Directories** ([`OutputDir`]). A command calls [`OutputDir::prepare`] first, before it
 //! computes anything. That checks `--out` and refuses, with a one-line error, anything it may
-//! not replace:
+//! not write into:
 //! * a path that does not exist is fine (its parent must);
-//! * an existing directory is replaced only when it is empty or a previous output of the *same*
-//!   command: it holds the marker [`MARKER`] (`.spermsim-output`, JSON naming the command and
-//!   every file spermsim wrote), or — for outputs written before the marker existed — the
-//!   command's signature files ([`legacy_signature`]: `summary.json` + `trajectory.csv` for
-//!   `run`, `summary.json` + `report.md` for `study`, `beat.json` + `waveform.csv` for `beat`);
-//! * anything else — a directory of the user's own files, another command's output (`run --out`
-//!   over a study and the reverse), a file, a symbolic link, a device — is refused; `--force`
-//!   replaces a directory or a regular file whatever it holds, never a symbolic link or a
-//!   device.
+//! * an existing directory is written into without `--force` only when it is empty or a
+//!   previous output of the *same* command: it holds the marker [`MARKER`]
+//!   (`.spermsim-output`, JSON naming the command and every file spermsim wrote), or — for
+//!   outputs written before the marker existed — the command's signature files
+//!   ([`legacy_signature`]: `summary.json` + `trajectory.csv` for `run`, `summary.json` +
+//!   `report.md` for `study`, `beat.json` + `waveform.csv` for `beat`). The free-space study
+//!   and the studies near a wall or in a channel are different commands here (`study`,
+//!   `study --boundary wall`, `study --boundary channel`), so one never replaces the other;
+//! * any other directory — the user's own files, another command's output — is refused
+//!   without `--force`; with it, spermsim's files are added, and of the entries already there
+//!   only the files the previous output of this command listed (none, for a foreign
+//!   directory) and the files of the same name as a new one are replaced;
+//! * a file, a symbolic link or a device at `--out` is always refused.
 //!
 //! The command then writes into the staging directory [`OutputDir::path`], a hidden sibling
 //! `.NAME.spermsim-staging-PID`, and calls [`OutputDir::commit`], which writes the marker,
 //! checks `--out` again and swaps the results in: the previous output is renamed aside, the
-//! staging directory renamed to `--out`, the user's own files (entries of the previous output
-//! the marker does not list) moved across, and the previous output removed. Only the files
-//! spermsim wrote disappear. A guard dropped without commit (an error) removes its staging
+//! staging directory renamed to `--out`, every entry of the previous output that is not a
+//! file the marker lists moved across (folders merged file by file), and what is left of the
+//! previous output — only files spermsim wrote — removed. A guard dropped without commit (an error) removes its staging
 //! directory.
 //!
 //! **Signals.** SIGINT, SIGTERM and SIGHUP remove every staging directory and partial file of
@@ -76,11 +86,14 @@ pub fn legacy_signature(command: &str) -> &'static [&'static str] {
 enum Existing {
     /// Nothing there.
     Absent,
-    /// A previous output of this command: the top-level names spermsim wrote (`None`: an old
-    /// output without a marker, whose spermsim files are the ones the new output replaces).
-    Ours(Option<BTreeSet<String>>),
-    /// Empty directory.
-    Empty,
+    /// A directory to write into. `owned`: the files (relative, `/`-separated) of a previous
+    /// output of this command, which the new output replaces or removes; every other entry is
+    /// kept. `legacy`: an old output without a marker, whose spermsim files are its signature
+    /// files and the ones the new output writes.
+    Into {
+        owned: BTreeSet<String>,
+        legacy: bool,
+    },
 }
 
 /// Paths this process must clean up on a signal.
@@ -206,21 +219,14 @@ pub fn sweep_stale(parent: &Path) {
             if !out.exists() {
                 let _ = std::fs::rename(&path, &out);
             } else {
-                let owned = read_marker(&path).map(|m| top_level(&m.files));
-                move_user_entries(&path, &out, owned.as_ref());
+                let owned: BTreeSet<String> = read_marker(&path)
+                    .map(|m| m.files.into_iter().collect())
+                    .unwrap_or_default();
+                merge_kept_entries(&path, &out, "", &owned);
                 remove_path(&path);
             }
         }
     }
-}
-
-fn top_level(files: &[String]) -> BTreeSet<String> {
-    let mut s: BTreeSet<String> = files
-        .iter()
-        .filter_map(|f| f.split('/').next().map(str::to_string))
-        .collect();
-    s.insert(MARKER.to_string());
-    s
 }
 
 fn read_marker(dir: &Path) -> Option<Marker> {
@@ -228,22 +234,109 @@ fn read_marker(dir: &Path) -> Option<Marker> {
     serde_json::from_str(&text).ok()
 }
 
-/// Move the entries of `from` that are not spermsim's (`owned`; `None`: the entries `to`
-/// already has) into `to`, unless `to` has an entry of that name.
-fn move_user_entries(from: &Path, to: &Path, owned: Option<&BTreeSet<String>>) {
+fn join_rel(rel: &str, name: &str) -> String {
+    if rel.is_empty() {
+        name.to_string()
+    } else {
+        format!("{rel}/{name}")
+    }
+}
+
+/// True when a file of `owned` lies under the folder `rel`.
+fn owns_under(owned: &BTreeSet<String>, rel: &str) -> bool {
+    let prefix = format!("{rel}/");
+    owned
+        .range(prefix.clone()..)
+        .next()
+        .is_some_and(|f| f.starts_with(&prefix))
+}
+
+/// Move every entry of the previous output `from` that is not a file spermsim wrote (`owned`,
+/// relative to the output's root; `rel` is `from`'s place in it) into the new output `to`.
+/// Folders present in both are merged entry by entry; a folder spermsim made is kept only for
+/// the user's files in it; a file the new output also writes stays behind (it was checked,
+/// before the swap, to be spermsim's or replaceable under `--force`).
+fn merge_kept_entries(from: &Path, to: &Path, rel: &str, owned: &BTreeSet<String>) {
     let Ok(entries) = std::fs::read_dir(from) else {
         return;
     };
     for e in entries.flatten() {
         let name = e.file_name().to_string_lossy().into_owned();
-        if owned.is_some_and(|o| o.contains(&name)) || name == MARKER {
+        if rel.is_empty() && name == MARKER {
             continue;
         }
+        let relp = join_rel(rel, &name);
         let dest = to.join(&name);
-        if std::fs::symlink_metadata(&dest).is_err() {
+        let is_dir = std::fs::symlink_metadata(e.path()).is_ok_and(|m| m.is_dir());
+        let dest_meta = std::fs::symlink_metadata(&dest);
+        if is_dir {
+            match dest_meta {
+                Ok(d) if d.is_dir() => merge_kept_entries(&e.path(), &dest, &relp, owned),
+                Ok(_) => {}
+                Err(_) if owns_under(owned, &relp) => {
+                    if std::fs::create_dir(&dest).is_ok() {
+                        merge_kept_entries(&e.path(), &dest, &relp, owned);
+                        // Nothing of the user's in it: spermsim's old folder goes.
+                        let _ = std::fs::remove_dir(&dest);
+                    }
+                }
+                Err(_) => {
+                    let _ = std::fs::rename(e.path(), dest);
+                }
+            }
+        } else if !owned.contains(&relp) && dest_meta.is_err() {
             let _ = std::fs::rename(e.path(), dest);
         }
     }
+}
+
+/// Before a swap: every entry the new output `new` writes that `old` already holds must be
+/// replaceable — a file spermsim wrote (`owned`), or under `force` any file of the same name.
+/// A folder where spermsim writes a file, or a file or link where it writes a folder, is never
+/// replaced.
+fn check_replaceable(
+    old: &Path,
+    new: &Path,
+    rel: &str,
+    owned: &BTreeSet<String>,
+    force: bool,
+    out: &Path,
+) -> Result<()> {
+    for e in std::fs::read_dir(new).with_context(|| format!("cannot read {}", new.display()))? {
+        let e = e.with_context(|| format!("cannot read {}", new.display()))?;
+        let name = e.file_name().to_string_lossy().into_owned();
+        if rel.is_empty() && name == MARKER {
+            continue;
+        }
+        let relp = join_rel(rel, &name);
+        let Ok(old_meta) = std::fs::symlink_metadata(old.join(&name)) else {
+            continue;
+        };
+        let new_is_dir = e.file_type().is_ok_and(|t| t.is_dir());
+        match (old_meta.is_dir(), new_is_dir) {
+            (true, true) => {
+                check_replaceable(&old.join(&name), &e.path(), &relp, owned, force, out)?
+            }
+            (false, false) if owned.contains(&relp) || (force && old_meta.is_file()) => {}
+            (false, false) if old_meta.is_file() => bail!(
+                "--out {}: holds `{relp}`, which spermsim did not write but now would; move it \
+                 away (or --force to replace that file)",
+                out.display()
+            ),
+            (false, true) if owned.contains(&relp) => {}
+            (old_dir, _) => {
+                bail!(
+                "--out {}: holds `{relp}` ({}), where spermsim now writes a {}; spermsim never \
+                 replaces a folder, link or special file it did not write, even with --force: \
+                 move it away",
+                out.display(),
+                if old_dir { "a folder" } else { kind_of(&old_meta) },
+                if new_is_dir { "folder" } else { "file" }
+            )
+            }
+        }
+    }
+    Ok(())
 }
 
 fn entry_names(dir: &Path) -> Result<BTreeSet<String>> {
@@ -336,44 +429,50 @@ fn kind_of(meta: &std::fs::Metadata) -> &'static str {
     }
 }
 
-/// Classify an existing `--out` for `command`; refuse what may not be replaced.
+/// Classify an existing `--out` for `command`; refuse what may not be written into (module
+/// docs: the one rule).
 fn classify(out: &Path, command: &str, force: bool) -> Result<Existing> {
     let meta = match std::fs::symlink_metadata(out) {
         Ok(m) => m,
         Err(_) => return Ok(Existing::Absent),
     };
-    let what = kind_of(&meta);
     if !meta.is_dir() {
-        if meta.is_file() && force {
-            return Ok(Existing::Ours(Some(BTreeSet::new())));
-        }
         bail!(
-            "--out {}: exists and is {what}, not a directory; choose another path{}",
+            "--out {}: exists and is {}, not a directory; spermsim writes a directory here and \
+             never replaces {} (not even with --force): choose another path",
             out.display(),
-            if meta.is_file() {
-                " (or --force to replace the file)"
-            } else {
-                ""
-            }
+            kind_of(&meta),
+            kind_of(&meta)
         );
     }
     let names = entry_names(out)?;
+    let foreign = Existing::Into {
+        owned: BTreeSet::new(),
+        legacy: false,
+    };
     if names.is_empty() {
-        return Ok(Existing::Empty);
-    }
-    if force {
-        // Everything in it is replaced.
-        return Ok(Existing::Ours(Some(names)));
+        return Ok(foreign);
     }
     let refuse = |why: String| -> Result<Existing> {
+        if force {
+            // Written into; nothing in it is spermsim's, so nothing of it is removed.
+            return Ok(Existing::Into {
+                owned: BTreeSet::new(),
+                legacy: false,
+            });
+        }
         bail!(
-            "--out {}: {why}; choose another directory (or --force to replace it)",
+            "--out {}: {why}; choose another directory (or --force to add spermsim's files to \
+             it; every file spermsim did not write is kept)",
             out.display()
         )
     };
     if names.contains(MARKER) {
         return match read_marker(out) {
-            Some(m) if m.command == command => Ok(Existing::Ours(Some(top_level(&m.files)))),
+            Some(m) if m.command == command => Ok(Existing::Into {
+                owned: m.files.into_iter().collect(),
+                legacy: false,
+            }),
             Some(m) => refuse(format!(
                 "holds the output of `spermsim {}`, not of `spermsim {command}`",
                 m.command
@@ -383,7 +482,10 @@ fn classify(out: &Path, command: &str, force: bool) -> Result<Existing> {
     }
     let sig = legacy_signature(command);
     if !sig.is_empty() && sig.iter().all(|f| out.join(f).is_file()) {
-        return Ok(Existing::Ours(None));
+        return Ok(Existing::Into {
+            owned: sig.iter().map(|s| s.to_string()).collect(),
+            legacy: true,
+        });
     }
     for other in ["run", "study", "beat"] {
         let s = legacy_signature(other);
@@ -410,8 +512,8 @@ pub struct OutputDir {
 }
 
 impl OutputDir {
-    /// Check `out` for `command` (refusing what may not be replaced; `force` replaces any
-    /// directory or regular file), sweep stale staging directories beside it, and create the
+    /// Check `out` for `command` (refusing what may not be written into; `force` writes into
+    /// any directory, keeping every file spermsim did not write), sweep stale staging directories beside it, and create the
     /// staging directory. Call it before any computation.
     pub fn prepare(out: &Path, command: &str, force: bool) -> Result<OutputDir> {
         let (parent, name) = split_out(out, "--out")?;
@@ -480,44 +582,18 @@ impl OutputDir {
 
     fn swap(&self, marker: &Marker) -> Result<()> {
         let out = &self.out;
-        let existing = classify(out, &self.command, self.force)?;
-        let new_top = top_level(&marker.files);
-        let owned = match &existing {
+        let (mut owned, legacy) = match classify(out, &self.command, self.force)? {
             Existing::Absent => {
                 return std::fs::rename(&self.staging, out)
                     .with_context(|| format!("cannot move the results to {}", out.display()));
             }
-            Existing::Empty => BTreeSet::new(),
-            Existing::Ours(Some(o)) => o.clone(),
-            // An old output without a marker: its spermsim files are those the new one writes.
-            Existing::Ours(None) => {
-                let mut o = new_top.clone();
-                o.extend(
-                    legacy_signature(&self.command)
-                        .iter()
-                        .map(|s| s.to_string()),
-                );
-                o
-            }
+            Existing::Into { owned, legacy } => (owned, legacy),
         };
-        if std::fs::symlink_metadata(out).is_ok_and(|m| m.is_file()) {
-            // --force over a regular file.
-            std::fs::remove_file(out)
-                .with_context(|| format!("cannot replace {}", out.display()))?;
-            return std::fs::rename(&self.staging, out)
-                .with_context(|| format!("cannot move the results to {}", out.display()));
+        if legacy {
+            // An old output without a marker: its spermsim files are those the new one writes.
+            owned.extend(marker.files.iter().cloned());
         }
-        let user: BTreeSet<String> = entry_names(out)?
-            .into_iter()
-            .filter(|n| !owned.contains(n))
-            .collect();
-        if let Some(clash) = user.iter().find(|n| new_top.contains(*n)) {
-            bail!(
-                "--out {}: holds `{clash}`, which spermsim did not write but now would; move it \
-                 away (or --force to replace it)",
-                out.display()
-            );
-        }
+        check_replaceable(out, &self.staging, "", &owned, self.force, out)?;
         let (parent, name) = split_out(out, "--out")?;
         let old = parent.join(format!(".{name}{OLD}{}", std::process::id()));
         std::fs::rename(out, &old)
@@ -527,7 +603,7 @@ impl OutputDir {
             return Err(anyhow!(e))
                 .with_context(|| format!("cannot move the results to {}", out.display()));
         }
-        move_user_entries(&old, out, Some(&owned));
+        merge_kept_entries(&old, out, "", &owned);
         remove_path(&old);
         Ok(())
     }
@@ -755,11 +831,96 @@ mod tests {
             "keep"
         );
         assert!(legacy.join(MARKER).is_file());
-        // --force replaces a foreign directory entirely.
+        // --force writes into a foreign directory and keeps every file in it.
         let g = OutputDir::prepare(&mine, "beat", true).unwrap();
         std::fs::write(g.path().join("beat.json"), "{}").unwrap();
         g.commit().unwrap();
-        assert!(!mine.join("data.csv").exists());
+        assert_eq!(
+            std::fs::read_to_string(mine.join("data.csv")).unwrap(),
+            "precious"
+        );
+        assert_eq!(
+            std::fs::read_to_string(mine.join("beat.json")).unwrap(),
+            "{}"
+        );
+        // A file at --out is never replaced by a directory.
+        let file = d.join("file");
+        std::fs::write(&file, "keep").unwrap();
+        let e = OutputDir::prepare(&file, "beat", true)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("never replaces a file"), "{e}");
+        assert_eq!(std::fs::read_to_string(&file).unwrap(), "keep");
+        let _ = std::fs::remove_dir_all(&d);
+    }
+
+    /// Nested: user files inside spermsim's own folders survive a rerun; spermsim's old files
+    /// and emptied folders go; a user folder where spermsim now writes a file is refused even
+    /// with --force, and nothing is lost.
+    #[test]
+    fn keeps_user_files_at_every_depth() {
+        let d = scratch("nested");
+        let out = d.join("o");
+        let mk = |files: &[(&str, &str)], force: bool| -> Result<()> {
+            let g = OutputDir::prepare(&out, "beat", force)?;
+            for (f, text) in files {
+                let p = g.path().join(f);
+                std::fs::create_dir_all(p.parent().unwrap()).unwrap();
+                std::fs::write(p, text).unwrap();
+            }
+            g.commit()
+        };
+        mk(
+            &[("a.json", "1"), ("figs/f1.png", "1"), ("old/o.csv", "1")],
+            false,
+        )
+        .unwrap();
+        std::fs::write(out.join("figs/mine.txt"), "mine").unwrap();
+        std::fs::create_dir_all(out.join("sub/deeper")).unwrap();
+        std::fs::write(out.join("sub/deeper/x.txt"), "x").unwrap();
+        mk(&[("a.json", "2"), ("figs/f2.png", "2")], false).unwrap();
+        let files = list_files(&out).unwrap();
+        assert_eq!(
+            files,
+            vec![
+                MARKER.to_string(),
+                "a.json".into(),
+                "figs/f2.png".into(),
+                "figs/mine.txt".into(),
+                "sub/deeper/x.txt".into()
+            ]
+        );
+        assert!(
+            !out.join("old").exists(),
+            "spermsim's emptied folder removed"
+        );
+        // The marker lists only spermsim's files.
+        assert_eq!(
+            read_marker(&out).unwrap().files,
+            vec!["a.json".to_string(), "figs/f2.png".into()]
+        );
+        // A user folder where spermsim would write a file: refused, with and without --force.
+        for force in [false, true] {
+            let e = mk(&[("sub", "file")], force).unwrap_err().to_string();
+            assert!(e.contains("holds `sub` (a folder)"), "{e}");
+            assert_eq!(
+                std::fs::read_to_string(out.join("sub/deeper/x.txt")).unwrap(),
+                "x"
+            );
+        }
+        // A user file where spermsim would write one: refused, replaced only with --force.
+        std::fs::write(out.join("b.json"), "user").unwrap();
+        let e = mk(&[("b.json", "new")], false).unwrap_err().to_string();
+        assert!(e.contains("did not write but now would"), "{e}");
+        assert_eq!(std::fs::read_to_string(out.join("b.json")).unwrap(), "user");
+        mk(&[("b.json", "new")], true).unwrap();
+        assert_eq!(std::fs::read_to_string(out.join("b.json")).unwrap(), "new");
+        assert_eq!(
+            std::fs::read_to_string(out.join("figs/mine.txt")).unwrap(),
+            "mine"
+        );
+        let left: Vec<String> = entry_names(&d).unwrap().into_iter().collect();
+        assert_eq!(left, vec!["o".to_string()]);
         let _ = std::fs::remove_dir_all(&d);
     }
 

@@ -75,10 +75,13 @@ pub enum BeatArg {
 /// Arguments of `spermsim study`.
 #[derive(Debug, ClapArgs)]
 pub struct Args {
-    /// Output directory (created; a previous `spermsim study` output is replaced, anything else
-    /// is refused without `--force`).
-    #[arg(long, default_value = "study")]
-    pub out: PathBuf,
+    /// Output directory [default: `study`, `study-wall` with `--boundary wall`,
+    /// `study-channel` with `--boundary channel`] (created; a previous output of the same
+    /// study in it is replaced, any other non-empty directory — another study variant's
+    /// output too — is refused without `--force`). Only the files spermsim writes are ever
+    /// replaced: every other file and folder in it is kept.
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
     /// Hydrodynamics.
     #[arg(long, value_enum, default_value_t = HydroArg::Rft)]
     pub hydro: HydroArg,
@@ -151,8 +154,9 @@ pub struct Args {
     /// No progress bar and no closing summary.
     #[arg(long)]
     pub quiet: bool,
-    /// Replace `--out` even if it is not a previous `spermsim study` output (never a link or a
-    /// device; the files in it that spermsim did not write are kept).
+    /// Write into `--out` even if it is not a previous output of this study. spermsim's files
+    /// replace same-named files; every other file and folder in it is kept, and a file, link
+    /// or device at `--out` is never replaced.
     #[arg(long)]
     pub force: bool,
     /// Study the models near a surface instead of in unbounded fluid: one wall, or a channel
@@ -330,6 +334,19 @@ pub fn threads(jobs: Option<usize>) -> (usize, Option<String>) {
     }
 }
 
+impl Args {
+    /// `--out`, or the study variant's own default folder (`study`, `study-wall`,
+    /// `study-channel`), so that no variant replaces another's output by default.
+    pub fn out_dir(&self) -> PathBuf {
+        self.out.clone().unwrap_or_else(|| {
+            PathBuf::from(
+                self.boundary
+                    .map_or("study", near_wall::BoundaryArg::default_out),
+            )
+        })
+    }
+}
+
 /// The worker threads of `--jobs` (clamped to the cores, with the warning on stderr).
 pub fn worker_pool(jobs: Option<usize>) -> Result<rayon::ThreadPool> {
     let (jobs, warning) = threads(jobs);
@@ -350,11 +367,12 @@ pub fn run(a: &Args) -> Result<()> {
     let cfg = config_from_args(a)?;
     let pool = worker_pool(a.jobs)?;
     // `--out` is checked before any work: a refused directory costs nothing.
-    let staged = OutputDir::prepare(&a.out, "study", a.force)?;
+    let out = a.out_dir();
+    let staged = OutputDir::prepare(&out, "study", a.force)?;
     let line = pool.install(|| execute(a, &cfg, staged.path()))?;
     staged.commit()?;
     if !a.quiet {
-        eprintln!("{line} → {}", a.out.display());
+        eprintln!("{line} → {}", out.display());
     }
     Ok(())
 }

@@ -27,6 +27,25 @@ pub enum BoundaryArg {
     Channel,
 }
 
+impl BoundaryArg {
+    /// The command named in the output marker: a wall study and a channel study are outputs
+    /// of different commands, so neither replaces the other (nor the free-space study).
+    pub fn marker_command(self) -> &'static str {
+        match self {
+            BoundaryArg::Wall => "study --boundary wall",
+            BoundaryArg::Channel => "study --boundary channel",
+        }
+    }
+
+    /// The default `--out`.
+    pub fn default_out(self) -> &'static str {
+        match self {
+            BoundaryArg::Wall => "study-wall",
+            BoundaryArg::Channel => "study-channel",
+        }
+    }
+}
+
 /// `--depth-um` of a channel when it is not given: a counting chamber's 20 µm.
 const DEFAULT_DEPTH_UM: f64 = 20.0;
 
@@ -102,7 +121,8 @@ pub fn config_from_args(a: &Args, boundary: BoundaryArg) -> Result<NearWallConfi
 pub fn run(a: &Args, boundary: BoundaryArg) -> Result<()> {
     let cfg = config_from_args(a, boundary)?;
     let pool = super::worker_pool(a.jobs)?;
-    let staged = OutputDir::prepare(&a.out, "study", a.force)?;
+    let out = a.out_dir();
+    let staged = OutputDir::prepare(&out, boundary.marker_command(), a.force)?;
     let t0 = Instant::now();
     let bar = if a.quiet || !std::io::stderr().is_terminal() {
         indicatif::ProgressBar::hidden()
@@ -143,7 +163,7 @@ pub fn run(a: &Args, boundary: BoundaryArg) -> Result<()> {
             seconds,
             at,
             cfg.prediction_s / 60.0,
-            a.out.display()
+            out.display()
         );
     }
     Ok(())
