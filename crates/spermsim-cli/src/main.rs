@@ -8,9 +8,23 @@ use clap::{Parser, Subcommand};
 use spermsim_cli::commands;
 use std::io::Write;
 
-/// Predict how human sperm cells of normal and abnormal morphology swim in 3D (Stokes flow).
+/// spermsim simulates how a human sperm cell swims: its head and beating flagellum in the
+/// viscous (Stokes) flow of a saline or a thicker medium, free or near a wall. It predicts the
+/// path and the CASA measures (VCL, VSL, LIN, ALH, BCF) of the 15 WHO morphology models of
+/// the paper or of your own cell, how far a cell gets in 15 minutes, and how a population
+/// spreads. Start with `spermsim presets`, then `spermsim run --example-config`.
 #[derive(Debug, Parser)]
-#[command(name = "spermsim", version, about, long_about = None)]
+#[command(
+    name = "spermsim",
+    version,
+    about = "spermsim — simulate how human sperm cells of normal and abnormal morphology swim \
+             (3D Stokes flow: head, beating flagellum, walls), with CASA measures, 15-minute \
+             predictions and the paper's study of the 15 WHO models",
+    after_help = "Typical first hour: `spermsim presets`; `spermsim run --example-config > \
+                  my-run.toml`; `spermsim run my-run.toml --out run-A`; `spermsim study --out \
+                  study`. Every command's options: `spermsim <COMMAND> --help`; the manual is in \
+                  README.md and docs/."
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,

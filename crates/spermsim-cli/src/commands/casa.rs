@@ -1,7 +1,8 @@
 //! `spermsim casa TRACKS.csv`: the CASA measures of head tracks measured elsewhere.
 //!
 //! Two inputs, told apart by their header: plain CSV with columns `t_s,x_um,y_um` (optional
-//! `z_um`, `track_id`, in any order), and the spot table that TrackMate (Fiji) exports, whose
+//! `z_um`, `track_id`, in any order; spermsim's own `trajectory.csv` is read too, its x–y
+//! projection, the other columns ignored), and the spot table that TrackMate (Fiji) exports, whose
 //! first row holds the feature keys (`TRACK_ID`, `POSITION_X`, `POSITION_Y`, `POSITION_T`, …)
 //! and, since TrackMate 7, three more header rows: feature names, short names, and units in
 //! parentheses (`(micron)`, `(pixel)`, `(sec)`, `(frame)`). Units are read from that row;
@@ -22,7 +23,8 @@ use std::path::{Path, PathBuf};
 /// Command-line arguments of `spermsim casa`.
 #[derive(Debug, Clone, Args)]
 pub struct CasaArgs {
-    /// Track file: CSV `t_s,x_um,y_um[,z_um][,track_id]` or a TrackMate spot export.
+    /// Track file: CSV `t_s,x_um,y_um[,z_um][,track_id]`, spermsim's own `trajectory.csv`
+    /// (its x–y projection, as a microscope sees it), or a TrackMate spot export.
     pub tracks: PathBuf,
     /// Recording frame rate (Hz): consecutive points of a track are one frame apart and their
     /// times only order them (OpenCASA convention; frame gaps are ignored). Without it, the
@@ -212,6 +214,9 @@ fn number(file: &str, rec: &csv::StringRecord, i: usize, name: &str, line: usize
     Ok(v)
 }
 
+/// Columns that mark spermsim's own `trajectory.csv` (beside `t_s,x_um,y_um,z_um`).
+const SPERMSIM_TRAJECTORY: [&str; 4] = ["qw", "qx", "qy", "qz"];
+
 fn plain_points(
     file: &str,
     cols: &[String],
@@ -226,7 +231,16 @@ fn plain_points(
         );
     }
     const KNOWN: [&str; 5] = ["t_s", "x_um", "y_um", "z_um", "track_id"];
-    if let Some(c) = cols.iter().find(|c| !KNOWN.contains(&c.as_str())) {
+    // spermsim's own `trajectory.csv` (`spermsim run`): its head orientation (qw…qz),
+    // velocities and heights are not track columns; its track is read as a microscope sees it,
+    // the x–y projection (the `casa` set of its summary.json).
+    let trajectory = SPERMSIM_TRAJECTORY
+        .iter()
+        .all(|k| cols.iter().any(|c| c == k));
+    if let Some(c) = cols
+        .iter()
+        .find(|c| !trajectory && !KNOWN.contains(&c.as_str()))
+    {
         bail!(
             "{file}, line {hline}: unknown column `{}` (expected {})",
             crate::input::shown(c),
@@ -236,7 +250,10 @@ fn plain_points(
     let ct = col_index(file, cols, "t_s", hline)?;
     let cx = col_index(file, cols, "x_um", hline)?;
     let cy = col_index(file, cols, "y_um", hline)?;
-    let cz = cols.iter().position(|c| c == "z_um");
+    let cz = cols
+        .iter()
+        .position(|c| c == "z_um")
+        .filter(|_| !trajectory);
     let cid = cols.iter().position(|c| c == "track_id");
     let mut out = Vec::with_capacity(rows.len());
     for (line, r) in rows {

@@ -29,6 +29,10 @@ use std::path::{Path, PathBuf};
 
 /// Arguments of `spermsim run`.
 #[derive(Debug, Parser)]
+#[command(
+    override_usage = "spermsim run <CONFIG> --out <DIR> [--quiet] [--force]\n       \
+                            spermsim run --example-config"
+)]
 pub struct Args {
     /// Run config (TOML; required); see `--example-config` and docs/config.md.
     #[arg(required_unless_present = "example_config", value_name = "CONFIG")]

@@ -129,7 +129,7 @@ preset = "A"                 # id A–O or slug; or: file = "cell.toml"; or the 
 # tail_scale = 1.0           # midpiece, principal and terminal piece lengths × this
 
 [beat]
-model = "switch_point"       # switch_point | planar_wave | helical_wave | activated_wave | waveform_csv
+model = "switch_point"       # switch_point | planar_wave | helical_wave | activated_wave | waveform_csv | elastohydrodynamic
 frequency_hz = 20.0          # other keys belong to the model (docs/beat.md);
                              # waveform_csv takes path = "beat.csv" and period_s = 0.05
 
