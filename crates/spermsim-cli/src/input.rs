@@ -114,8 +114,82 @@ pub fn load_cell_file(path: &Path) -> Result<CellParams> {
 /// Parse and validate the text of a cell file read from `path` (errors located in it).
 pub fn cell_from_text(text: &str, path: &Path) -> Result<CellParams> {
     let cell: CellParams = parse_toml(text, path)?;
-    cell.validate().map_err(|e| located(e, text, path))?;
+    cell.validate()
+        .map_err(|e| located(blame_changed_fraction(e, &cell), text, path))?;
+    refuse_unusable_cell(&cell).map_err(|e| located(e, text, path))?;
     Ok(cell)
+}
+
+/// The library reports fractions that do not sum to 1 on `head.membrane_fraction`; a user who
+/// changed `nucleus_fraction` (or `acrosome_fraction`) is pointed at the key they changed —
+/// the fraction(s) that differ from the normal cell's — with all three values.
+fn blame_changed_fraction(e: spermsim::Error, cell: &CellParams) -> spermsim::Error {
+    let spermsim::Error::InvalidParameter { field, why, .. } = &e else {
+        return e;
+    };
+    if field != "head.membrane_fraction" || !why.contains("sum to") {
+        return e;
+    }
+    let (h, n) = (&cell.head, CellParams::normal().head);
+    let values = [
+        (
+            "head.nucleus_fraction",
+            h.nucleus_fraction,
+            n.nucleus_fraction,
+        ),
+        (
+            "head.acrosome_fraction",
+            h.acrosome_fraction,
+            n.acrosome_fraction,
+        ),
+        (
+            "head.membrane_fraction",
+            h.membrane_fraction,
+            n.membrane_fraction,
+        ),
+    ];
+    let Some((key, v, _)) = values.iter().find(|(_, v, normal)| v != normal) else {
+        return e;
+    };
+    spermsim::Error::param(
+        *key,
+        v,
+        format!(
+            "{why} (nucleus {} + acrosome {} + membrane {}; the normal cell's: {} + {} + {})",
+            h.nucleus_fraction,
+            h.acrosome_fraction,
+            h.membrane_fraction,
+            n.nucleus_fraction,
+            n.acrosome_fraction,
+            n.membrane_fraction
+        ),
+    )
+}
+
+/// What the library's `validate` allows but no run can use, refused where a cell file is read
+/// (so `spermsim cell show` and every command agree): an empty name (the label of every
+/// output) and an `axoneme.group_three` that produces no bending moment (the switch-point
+/// beat's active group; a symmetric one such as 1, 4, 7 cancels).
+fn refuse_unusable_cell(cell: &CellParams) -> std::result::Result<(), spermsim::Error> {
+    if cell.name.trim().is_empty() {
+        return Err(spermsim::Error::param(
+            "name",
+            format!("{:?}", cell.name),
+            "a cell needs a name (it labels every output)",
+        ));
+    }
+    // The library's own check of the switch-point beat (its lever arm), made here already.
+    let (m3, _) = spermsim::beat::switch_point::group_moments(cell, 1.0, 1.0);
+    if m3.length() < 1e-9 * cell.axoneme_doublet_ring_radius_m() {
+        return Err(spermsim::Error::param(
+            "axoneme.group_three",
+            format!("{:?}", cell.axoneme.group_three),
+            "these doublets are spaced evenly round the axoneme, so their pull cancels and \
+             the switch-point beat gets no bending moment; choose an adjacent group such as \
+             [2, 3, 4]",
+        ));
+    }
+    Ok(())
 }
 
 /// 1-based line of the header `[table]` in TOML `text`.

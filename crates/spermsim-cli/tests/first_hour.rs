@@ -103,3 +103,88 @@ fn casa_reads_spermsims_own_trajectory() {
     assert!(e.contains("unknown column `y_mu`"), "{e}");
     let _ = std::fs::remove_dir_all(&d);
 }
+
+/// `cell show` refuses, on the line of the key, what every run would refuse or mislabel: a
+/// symmetric active group, an empty name; fractions that do not sum to 1 are blamed on the
+/// fraction that was changed.
+#[test]
+fn cell_show_refuses_what_no_run_can_use() {
+    let d = scratch("cell");
+    let normal = stdout_ok(
+        &bin()
+            .args(["cell", "show", "--preset", "A"])
+            .output()
+            .unwrap(),
+        "cell show",
+    );
+    let line_of = |text: &str, key: &str| {
+        1 + text
+            .lines()
+            .position(|l| l.trim_start().starts_with(key))
+            .unwrap_or_else(|| panic!("{key} in the cell file"))
+    };
+    let name_line = normal.lines().find(|l| l.starts_with("name =")).unwrap();
+    let group_line = normal
+        .lines()
+        .find(|l| l.starts_with("group_three ="))
+        .unwrap();
+    let nucleus_line = normal
+        .lines()
+        .find(|l| l.starts_with("nucleus_fraction ="))
+        .unwrap();
+    for (case, text, key, words) in [
+        (
+            "group",
+            normal.replace(group_line, "group_three = [1, 4, 7]"),
+            "group_three",
+            "no bending moment",
+        ),
+        (
+            "name",
+            normal.replace(name_line, "name = \"  \""),
+            "name",
+            "needs a name",
+        ),
+        (
+            "fraction",
+            normal.replace(nucleus_line, "nucleus_fraction = 0.6"),
+            "nucleus_fraction",
+            "sum to",
+        ),
+    ] {
+        let f = d.join(format!("{case}.toml"));
+        std::fs::write(&f, &text).unwrap();
+        let e = one_line_error(
+            &bin()
+                .args(["cell", "show", "--cell", s(&f)])
+                .output()
+                .unwrap(),
+            case,
+        );
+        let line = line_of(&text, &format!("{key} ="));
+        assert!(e.contains(&format!("line {line}")), "{case}: {e}");
+        assert!(e.contains(key) && e.contains(words), "{case}: {e}");
+    }
+    let _ = std::fs::remove_dir_all(&d);
+}
+
+/// The top-level help says what spermsim is; `run --help` shows CONFIG and --out as required.
+#[test]
+fn help_says_what_spermsim_is_and_what_is_required() {
+    let top = stdout_ok(&bin().arg("--help").output().unwrap(), "--help");
+    assert!(top.contains("simulate") && top.contains("sperm"), "{top}");
+    let run = stdout_ok(
+        &bin().args(["run", "--help"]).output().unwrap(),
+        "run --help",
+    );
+    assert!(run.contains("spermsim run <CONFIG> --out <DIR>"), "{run}");
+    for cmd in ["run", "study", "beat"] {
+        let h = stdout_ok(&bin().args([cmd, "--help"]).output().unwrap(), cmd);
+        let h = h.split_whitespace().collect::<Vec<_>>().join(" ");
+        assert!(
+            h.contains("every other file and folder in it is kept"),
+            "{cmd} --help states the one rule of --out: {h}"
+        );
+        assert!(!h.contains("deleted"), "{cmd} --help");
+    }
+}
