@@ -472,16 +472,10 @@ fn execute(a: &Args, cfg: &StudyConfig, dir: &Path) -> Result<String> {
     report::write_summary(dir, &study, cfg, a, &timings)?;
     let normal = &study.models[study.normal];
     Ok(format!(
-        "study of {} models in {:.1} s: normal cell {:.1} µm/s; best chance to reach {:.0} µm: {}",
+        "study of {} models in {:.1} s: normal cell {:.1} µm/s; {}",
         study.models.len(),
         t_start.elapsed().as_secs_f64(),
         normal.measures.linear_velocity_um_s,
-        cfg.target_distance_m * 1e6,
-        study
-            .table1
-            .iter()
-            .min_by_key(|r| r.rank)
-            .map(|r| format!("{} {}", r.id, r.name))
-            .unwrap_or_default()
+        report::best_reach_phrase(&study.table1, cfg.target_distance_m * 1e6)
     ))
 }

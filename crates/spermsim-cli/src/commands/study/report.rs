@@ -328,7 +328,7 @@ const GROUP_QUANTITIES: [GroupQuantity; 5] = [
         paper_normal: Some(5.4),
     },
     GroupQuantity {
-        name: "wavelength λ = v/f",
+        name: "distance per head rotation λ_rot = v/f_rot (the paper's λ = v/f)",
         unit: "µm",
         of: |m| m.linear_velocity_um_s / m.head_rotation_frequency_hz,
         // The paper's own definition applied to its normal cell: 31 / 5.4.
@@ -519,6 +519,8 @@ pub fn report_markdown(
         normal.beat.beat_frequency_hz
     );
 
+    s.push_str(&findings_section(study, cfg));
+
     // Normal cell.
     let _ = writeln!(s, "## 1. The normal cell (paper §6.1–6.2, Figs. 4–5)\n");
     let _ = writeln!(s, "| quantity | paper | spermsim | difference |");
@@ -596,7 +598,7 @@ pub fn report_markdown(
     );
     let _ = writeln!(
         s,
-        "| model | v (µm/s) | distance (µm) | f: head rotation (Hz) | amplitude (µm) | side-to-side (µm) | λ = v/f (µm) | w = v/r (rad/s) | forward momentum (kg·m/s) | lateral momentum (kg·m/s) | VCL / VSL / LIN (CASA, x–y) |"
+        "| model | v (µm/s) | distance (µm) | f: head rotation (Hz) | amplitude (µm) | side-to-side (µm) | λ_rot = v/f_rot (µm) | w = v/r (rad/s) | forward momentum (pg·µm/s) | lateral momentum (pg·µm/s) | VCL / VSL / LIN (CASA, x–y) |"
     );
     let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|---|---|");
     for m in &study.models {
@@ -608,7 +610,7 @@ pub fn report_markdown(
             .unwrap_or_else(|| "—".into());
         let _ = writeln!(
             s,
-            "| {} {} | {:.1} | {:.0} | {:.2} | {:.2} | {:.2} | {:.2} | {:.1} | {:.2e} | {:.2e} | {} |",
+            "| {} {} | {:.1} | {:.0} | {:.2} | {:.2} | {:.2} | {:.2} | {:.1} | {:.1} | {:.2} | {} |",
             m.id,
             m.name,
             x.linear_velocity_um_s,
@@ -618,11 +620,22 @@ pub fn report_markdown(
             x.side_to_side_um,
             x.linear_velocity_um_s / x.head_rotation_frequency_hz,
             x.paper_angular_velocity_v_over_r_rad_s,
-            x.momentum_forward_kg_m_s,
-            x.momentum_lateral_kg_m_s,
+            x.momentum_forward_kg_m_s * super::tables::PG_UM_S_PER_KG_M_S,
+            x.momentum_lateral_kg_m_s * super::tables::PG_UM_S_PER_KG_M_S,
             casa
         );
     }
+    let _ = writeln!(
+        s,
+        "\nThe paper's λ = v/f names two different distances in spermsim. Here, as in the paper, \
+         f is the head's rotation: **λ_rot = v/f_rot**, the distance per head rotation ({:.2} µm for \
+         the normal cell). `spermsim run`'s summary.json (`paper_wavelength_v_over_f_um`) and the \
+         sweep's table divide by the body-frame beat frequency instead: **λ_beat = v/f_beat**, the \
+         distance per beat ({:.2} µm here). Momenta are in pg·µm/s (1 pg·µm/s = 1e-21 kg·m/s; the \
+         paper's \"g × µm/s\" read as picograms).\n",
+        nm.linear_velocity_um_s / nm.head_rotation_frequency_hz,
+        nm.linear_velocity_um_s / normal.beat.beat_frequency_hz
+    );
     group_comparison(&mut s, study);
     let pc = paper_comparison(study);
     let _ = writeln!(
@@ -708,7 +721,7 @@ pub fn report_markdown(
         );
         let _ = writeln!(
             s,
-            "| model | progress after {minutes:.0} min: 5 / 25 / 50 / 75 / 95 % (µm) | mean ± SD (µm) | deterministic (µm) | reach {:.0} µm (95 % CI) | median time |",
+            "| model | progress after {minutes:.0} min: 5 / 25 / 50 / 75 / 95 % (µm) | mean ± SD (µm) | deterministic (µm) | reach {:.0} µm: first passage at any time (95 % CI) | median time of first passage |",
             cfg.target_distance_m * 1e6
         );
         let _ = writeln!(s, "|---|---|---|---|---|---|");
@@ -1418,4 +1431,238 @@ fn envelope_length_um(cfg: &StudyConfig) -> f64 {
         spermsim::beat::BeatConfig::SwitchPoint(p) => p.envelope_length_um,
         _ => spermsim::beat::switch_point::SwitchPointParams::default().envelope_length_um,
     }
+}
+
+/// The models that share the best rank by chance to reach the target, and whether the 95 %
+/// intervals single one out: (ids with names, resolved).
+pub fn best_reach(table1: &[Table1Row]) -> (Vec<String>, bool) {
+    let top: Vec<&Table1Row> = table1.iter().filter(|r| r.rank_range[0] == 1).collect();
+    let resolved = top.len() == 1 && top[0].rank_resolved();
+    let names = top.iter().map(|r| format!("{} {}", r.id, r.name)).collect();
+    (names, resolved)
+}
+
+/// The closing line's reach clause: a winner only when the intervals separate it, else the
+/// tie with its range.
+pub fn best_reach_phrase(table1: &[Table1Row], target_um: f64) -> String {
+    let (names, resolved) = best_reach(table1);
+    match names.as_slice() {
+        [] => format!("no ranking by chance to reach {target_um:.0} µm"),
+        [one] if resolved => format!("best chance to reach {target_um:.0} µm: {one}"),
+        many => {
+            let worst = table1
+                .iter()
+                .filter(|r| r.rank_range[0] == 1)
+                .map(|r| r.rank_range[1])
+                .max()
+                .unwrap_or(1);
+            let ids: Vec<&str> = many
+                .iter()
+                .map(|n| n.split(' ').next().unwrap_or(""))
+                .collect();
+            format!(
+                "chance to reach {target_um:.0} µm: {} tied at ranks 1–{worst} (the 95 % intervals do not separate them)",
+                ids.join(", ")
+            )
+        }
+    }
+}
+
+/// `(min, id of min, max, id of max)` of `f` over `rows`.
+fn extremes<'a>(
+    rows: impl Iterator<Item = &'a Table1Row>,
+    f: impl Fn(&Table1Row) -> f64,
+) -> Option<(f64, &'a str, f64, &'a str)> {
+    let mut out: Option<(f64, &str, f64, &str)> = None;
+    for r in rows {
+        let v = f(r);
+        out = Some(match out {
+            None => (v, &r.id, v, &r.id),
+            Some((lo, li, hi, hi_id)) => {
+                let (lo, li) = if v < lo { (v, r.id.as_str()) } else { (lo, li) };
+                let (hi, hi_id) = if v > hi {
+                    (v, r.id.as_str())
+                } else {
+                    (hi, hi_id)
+                };
+                (lo, li, hi, hi_id)
+            }
+        });
+    }
+    out
+}
+
+/// The half-page summary of findings that opens the report: each headline conclusion with
+/// its uncertainty and what decides it, all computed from the results.
+pub fn findings_section(study: &StudyResult, cfg: &StudyConfig) -> String {
+    let mut s = String::new();
+    let _ = writeln!(s, "## Summary of findings\n");
+    let t = &study.table1;
+    let Some(normal) = t
+        .iter()
+        .find(|r| r.category == Category::Normal)
+        .or(t.first())
+    else {
+        return s;
+    };
+    let v0 = normal.velocity_um_s;
+    let target_um = cfg.target_distance_m * 1e6;
+    let minutes = cfg.prediction_s / 60.0;
+    let change = |cat: Category| {
+        extremes(t.iter().filter(|r| r.category == cat), |r| {
+            100.0 * (r.velocity_um_s / v0 - 1.0)
+        })
+    };
+    let heads: Vec<(f64, &str, f64, &str)> = [
+        Category::LargeHead,
+        Category::SmallHead,
+        Category::AsymmetricalTriangular,
+    ]
+    .into_iter()
+    .filter_map(change)
+    .collect();
+    let tail = change(Category::ShortTail);
+    // 1. Speed: what moves it, and by how much.
+    let head_max = heads
+        .iter()
+        .flat_map(|(lo, li, hi, hi_id)| [(lo.abs(), *li), (hi.abs(), *hi_id)])
+        .fold((0.0, ""), |a, b| if b.0 > a.0 { b } else { a });
+    let mut line = format!(
+        "- **Speed.** The normal cell swims {v0:.1} µm/s (calibrated on the paper's 31 µm/s). "
+    );
+    if let Some((lo, li, hi, hi_id)) = tail {
+        let tail_max = lo.abs().max(hi.abs());
+        let dominant = if tail_max > head_max.0 {
+            "tail length dominates"
+        } else {
+            "head shape and size dominate"
+        };
+        let _ = write!(
+            line,
+            "Of the morphology, {dominant}: the short tails change the speed by {lo:+.0} % ({li}) to \
+             {hi:+.0} % ({hi_id}); the head variants by at most {:.0} % ({}). ",
+            head_max.0, head_max.1
+        );
+    }
+    let _ = write!(
+        line,
+        "These are deterministic Stokes-flow results for a prescribed beat; what decides them is \
+         the beat (the sensitivity section's emergent-beat variant) and the hydrodynamic model, \
+         not noise."
+    );
+    let _ = writeln!(s, "{line}");
+    // 2. Reach: fractions, intervals, what decides the ranking.
+    let populated = t.iter().any(|r| r.reach.cells > 0);
+    if populated {
+        let (lo, lo_id, hi, hi_id) =
+            extremes(t.iter(), |r| r.reach.fraction).unwrap_or((0.0, "", 0.0, ""));
+        let widest = t
+            .iter()
+            .map(|r| r.reach.fraction_ci95[1] - r.reach.fraction_ci95[0])
+            .fold(0.0, f64::max);
+        let (top, resolved) = best_reach(t);
+        let rank_text = if resolved {
+            format!(
+                "{} ranks first, separated from the others by its interval",
+                top[0]
+            )
+        } else {
+            format!(
+                "{} models share rank 1 (their intervals overlap), so no single best model is \
+                 claimed",
+                top.len()
+            )
+        };
+        let _ = writeln!(
+            s,
+            "- **Chance to reach {target_um:.0} µm in {minutes:.0} min** ({} noisy cells per model): \
+             from {:.0} % ({lo_id}) to {:.0} % ({hi_id}), each ±{:.0} points at most (Wilson 95 % \
+             interval); {rank_text}. *Reach* counts a cell once its head has passed {target_um:.0} µm \
+             along the normal cell's axis at any time in the {minutes:.0} minutes (first passage), so \
+             it can be high while the median *progress* at the end (§4) is below {target_um:.0} µm — \
+             a cell that got there may have turned back. The fractions rest on the assumed rotational \
+             diffusion of the swimming direction and on the population size (the sensitivity \
+             section).",
+            cfg.population,
+            100.0 * lo,
+            100.0 * hi,
+            50.0 * widest
+        );
+    }
+    // 3. Sensitivity: which conclusions change under which variant.
+    if let Some(sens) = &study.sensitivity {
+        let mut moved: Vec<String> = Vec::new();
+        for c in spermsim::study::Conclusion::ALL {
+            let by: Vec<&str> = sens
+                .variants
+                .iter()
+                .filter(|v| {
+                    v.verdicts.iter().any(|x| {
+                        x.conclusion == c
+                            && matches!(x.verdict, Verdict::Changes | Verdict::Contradicts)
+                    })
+                })
+                .map(|v| v.label.as_str())
+                .collect();
+            if by.is_empty() {
+                moved.push(format!("{}: hold under every variant", c.label()));
+            } else {
+                moved.push(format!("{}: change under {}", c.label(), by.join(", ")));
+            }
+        }
+        let _ = writeln!(
+            s,
+            "- **How robust.** Recomputed under {} variants of what the paper does not fix: {}.",
+            sens.variants.len(),
+            moved.join("; ")
+        );
+    }
+    // 4. The direct check of the prediction.
+    let horizon_s = study
+        .models
+        .iter()
+        .filter_map(|m| m.direct.as_ref().map(|d| d.duration_s))
+        .fold(0.0, f64::max);
+    let checked: Vec<(&str, f64)> = study
+        .models
+        .iter()
+        .filter_map(|m| {
+            m.direct.as_ref().map(|d| {
+                let worst = d.screw_error_m.iter().cloned().fold(0.0, f64::max);
+                (m.id.as_str(), worst * 1e6)
+            })
+        })
+        .collect();
+    if let Some((id, worst)) = checked
+        .iter()
+        .copied()
+        .fold(None, |a: Option<(&str, f64)>, b| match a {
+            Some(a) if a.1 >= b.1 => Some(a),
+            _ => Some(b),
+        })
+    {
+        let _ = writeln!(
+            s,
+            "- **The {minutes:.0}-minute paths** come from composing each model's one-period screw \
+             motion; a direct simulation of {} model(s) over {} agrees with it to {} at worst \
+             ({id}): the long-term paths are as good as the swimming behind them, and their \
+             uncertainty is the model's (beat, hydrodynamics), not the composition's.",
+            checked.len(),
+            if horizon_s >= cfg.prediction_s - 1e-9 {
+                format!("the whole {minutes:.0} minutes")
+            } else {
+                format!("the first {horizon_s:.0} s")
+            },
+            if worst < 0.01 {
+                "< 0.01 µm".to_string()
+            } else {
+                format!("{worst:.2} µm")
+            }
+        );
+    }
+    let _ = writeln!(
+        s,
+        "\nDetails, the paper's numbers beside ours and the per-model sections follow.\n"
+    );
+    s
 }

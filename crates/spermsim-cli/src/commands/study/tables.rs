@@ -102,6 +102,10 @@ pub fn write_table1(dir: &Path, study: &StudyResult) -> Result<()> {
     })
 }
 
+/// pg·µm/s per kg·m/s: momenta are shown to a biologist in picogram micrometres per second
+/// (the paper's "g × µm/s" read as picograms), 1 pg·µm/s = 1e-21 kg·m/s.
+pub const PG_UM_S_PER_KG_M_S: f64 = 1e21;
+
 /// The Table 1 analog as markdown, grouped by the paper's categories.
 pub fn table1_markdown(study: &StudyResult) -> String {
     use std::fmt::Write;
@@ -109,7 +113,7 @@ pub fn table1_markdown(study: &StudyResult) -> String {
     let normal = &study.table1[study.normal];
     let _ = writeln!(
         s,
-        "| Category | Model | Velocity (µm/s) | Linearity (° from normal) | Lateral momentum (kg·m/s) | × normal | Dissipated power (fW) | Lighthill efficiency | Reach (95 % CI) | Median time | Rank (tied range) | Paper: velocity · linearity · momentum |"
+        "| Category | Model | Velocity (µm/s) | Linearity (° from normal) | Lateral momentum (pg·µm/s) | × normal | Dissipated power (fW) | Lighthill efficiency | Reach: first passage at any time (95 % CI) | Median time | Rank (tied range) | Paper: velocity (µm/s) · linearity · lateral momentum (pg·µm/s) |"
     );
     let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|---|---|---|");
     for cat in Category::TABLE_ORDER {
@@ -139,14 +143,14 @@ pub fn table1_markdown(study: &StudyResult) -> String {
             };
             let _ = writeln!(
                 s,
-                "| {} | {} {} | {:.1} ({}) | {} | {:.3e} ({}) | {:.2} | {:.1} | {:.4} | {:.0} % ({:.0}–{:.0}) | {} | {} | {} |",
+                "| {} | {} {} | {:.1} ({}) | {} | {:.2} ({}) | {:.2} | {:.1} | {:.4} | {:.0} % ({:.0}–{:.0}) | {} | {} | {} |",
                 cat.label(),
                 r.id,
                 r.name,
                 r.velocity_um_s,
                 vclass,
                 lin,
-                r.lateral_momentum_kg_m_s,
+                r.lateral_momentum_kg_m_s * PG_UM_S_PER_KG_M_S,
                 pclass,
                 r.lateral_momentum_rel,
                 r.dissipated_power_w * 1e15,
