@@ -188,3 +188,35 @@ fn help_says_what_spermsim_is_and_what_is_required() {
         assert!(!h.contains("deleted"), "{cmd} --help");
     }
 }
+
+/// `resistance --viscosity-mpa-s` (the unit of every other interface) gives the same matrix as
+/// `--viscosity` in Pa·s: 6πμa for a sphere, exactly.
+#[test]
+fn resistance_takes_the_viscosity_in_mpa_s() {
+    let json = |args: &[&str]| -> serde_json::Value {
+        let mut all = vec!["resistance", "--sphere", "1", "--method", "exact", "--json"];
+        all.extend_from_slice(args);
+        serde_json::from_str(&stdout_ok(
+            &bin().args(&all).output().unwrap(),
+            "resistance",
+        ))
+        .unwrap()
+    };
+    let a = json(&["--viscosity-mpa-s", "2"]);
+    let b = json(&["--viscosity", "2e-3"]);
+    assert_eq!(a["matrix"], b["matrix"]);
+    let r00 = a["matrix"][0][0].as_f64().unwrap();
+    let exact = 6.0 * std::f64::consts::PI * 2e-3 * 1e-6;
+    assert!((r00 / exact - 1.0).abs() < 1e-12, "{r00} vs 6πμa = {exact}");
+    let e = one_line_error(
+        &bin()
+            .args(["resistance", "--sphere", "1", "--viscosity-mpa-s", "0"])
+            .output()
+            .unwrap(),
+        "zero",
+    );
+    assert!(
+        e.contains("--viscosity-mpa-s 0") && e.contains("mPa·s"),
+        "{e}"
+    );
+}

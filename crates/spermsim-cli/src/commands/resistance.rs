@@ -71,14 +71,19 @@ pub struct Args {
         allow_hyphen_values = true
     )]
     pub epsilon_ratio: f64,
-    /// Viscosity (Pa·s); default saline at 25 °C.
+    /// Viscosity in Pa·s (SI); default saline at 25 °C. `--viscosity-mpa-s` gives it in mPa·s,
+    /// the unit of every other spermsim interface.
     #[arg(
         long,
+        conflicts_with = "viscosity_mpa_s",
         value_name = "PA_S",
         default_value_t = SALINE_VISCOSITY_PA_S,
         allow_hyphen_values = true
     )]
     pub viscosity: f64,
+    /// Viscosity in mPa·s (saline at 25 °C: 1.02), instead of `--viscosity` in Pa·s.
+    #[arg(long, value_name = "MPA_S", allow_hyphen_values = true)]
+    pub viscosity_mpa_s: Option<f64>,
     /// Put the body's centroid this many µm above a no-slip wall at z = 0 (body z normal to
     /// the wall).
     #[arg(long, value_name = "H_UM", allow_hyphen_values = true)]
@@ -152,6 +157,20 @@ pub fn run(args: &Args) -> Result<()> {
     }
 }
 
+impl Args {
+    /// The viscosity (Pa·s) from `--viscosity` or `--viscosity-mpa-s`, checked.
+    pub fn viscosity_pa_s(&self) -> Result<f64> {
+        let (mu, option, unit, shown) = match self.viscosity_mpa_s {
+            Some(m) => (m * 1e-3, "--viscosity-mpa-s", "mPa·s", m),
+            None => (self.viscosity, "--viscosity", "Pa·s", self.viscosity),
+        };
+        if !(mu.is_finite() && mu > 0.0) {
+            bail!("{option} {shown}: must be a positive, finite viscosity in {unit}");
+        }
+        Ok(mu)
+    }
+}
+
 /// A library error with its field named as the command-line option it came from.
 fn cli_err(e: spermsim::Error) -> anyhow::Error {
     let msg = e.to_string();
@@ -204,12 +223,7 @@ pub fn compute(args: &Args) -> Result<(Resistance, Option<usize>, Option<f64>, S
         epsilon_ratio: args.epsilon_ratio,
         ..Default::default()
     };
-    if !(args.viscosity.is_finite() && args.viscosity > 0.0) {
-        bail!(
-            "--viscosity {}: must be a positive, finite viscosity in Pa·s",
-            args.viscosity
-        );
-    }
+    let viscosity = args.viscosity_pa_s()?;
     if args.method == MethodArg::Stokeslet {
         // Before anything is built: a bad --points or --epsilon-ratio costs nothing.
         params.validate().map_err(cli_err)?;
@@ -247,7 +261,7 @@ pub fn compute(args: &Args) -> Result<(Resistance, Option<usize>, Option<f64>, S
             let label = with_wall(label, wall, depth);
             match (args.method, wall) {
                 (MethodArg::Exact, None) => Ok((
-                    exact_ellipsoid(a, args.viscosity).map_err(cli_err)?,
+                    exact_ellipsoid(a, viscosity).map_err(cli_err)?,
                     None,
                     None,
                     label,
@@ -266,20 +280,20 @@ pub fn compute(args: &Args) -> Result<(Resistance, Option<usize>, Option<f64>, S
                         );
                     }
                     Ok((
-                        exact_sphere_near_wall(a.x, h, args.viscosity).map_err(cli_err)?,
+                        exact_sphere_near_wall(a.x, h, viscosity).map_err(cli_err)?,
                         None,
                         None,
                         label,
                     ))
                 }
                 (MethodArg::Stokeslet, None) => {
-                    let s = ellipsoid_resistance(a, &params, args.viscosity).map_err(cli_err)?;
+                    let s = ellipsoid_resistance(a, &params, viscosity).map_err(cli_err)?;
                     Ok((s.resistance, Some(s.force_points), Some(s.epsilon_m), label))
                 }
                 (MethodArg::Stokeslet, Some(h)) => {
                     let s = match depth {
-                        None => ellipsoid_near_wall(a, &params, h, args.viscosity),
-                        Some(d) => ellipsoid_in_channel(a, &params, h, d, args.viscosity),
+                        None => ellipsoid_near_wall(a, &params, h, viscosity),
+                        Some(d) => ellipsoid_in_channel(a, &params, h, d, viscosity),
                     }
                     .map_err(near)?;
                     Ok((s.resistance, Some(s.force_points), Some(s.epsilon_m), label))
@@ -296,10 +310,10 @@ pub fn compute(args: &Args) -> Result<(Resistance, Option<usize>, Option<f64>, S
                 );
             }
             let s = match wall {
-                None => head_resistance(&cell.head, &params, args.viscosity).map_err(cli_err)?,
+                None => head_resistance(&cell.head, &params, viscosity).map_err(cli_err)?,
                 Some(h) => match depth {
-                    None => head_near_wall(&cell.head, &params, h, args.viscosity),
-                    Some(d) => head_in_channel(&cell.head, &params, h, d, args.viscosity),
+                    None => head_near_wall(&cell.head, &params, h, viscosity),
+                    Some(d) => head_in_channel(&cell.head, &params, h, d, viscosity),
                 }
                 .map_err(near)?,
             };
@@ -357,7 +371,8 @@ fn table(
         }
         _ => s += "method: exact (Oberbeck/Jeffery)\n",
     }
-    s += &format!("viscosity: {} Pa·s\n", args.viscosity);
+    let mu = args.viscosity_pa_s().unwrap_or(args.viscosity);
+    s += &format!("viscosity: {} mPa·s ({mu} Pa·s)\n", mu * 1e3);
     s += "rows: force (N) and torque (N·m) the fluid resists with; columns: U (m/s), Ω (rad/s)\n";
     s += "units: F–U N·s/m, F–Ω and T–U N·s, T–Ω N·m·s\n\n";
     let cols = ["Ux", "Uy", "Uz", "Ωx", "Ωy", "Ωz"];

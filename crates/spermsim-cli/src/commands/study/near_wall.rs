@@ -182,6 +182,54 @@ fn surface_text(s: Surface) -> String {
     }
 }
 
+/// Where the start height is measured from: the wall, or a channel's lower wall.
+fn start_text(s: Surface) -> String {
+    match s {
+        Surface::Wall => "above one no-slip wall (z = 0)".into(),
+        Surface::Channel { .. } => format!("above the lower wall of {}", surface_text(s)),
+    }
+}
+
+/// Why the window's BCF takes few values: it is an integer count of crossings over the
+/// window's span (steps of 1/span), and at the CASA frame rate a beat of a few frames cannot
+/// show its two crossings per beat, so the count follows the sampling more than the cell.
+fn bcf_note(study: &NearWallResult, cfg: &NearWallConfig) -> Option<String> {
+    let bcfs: Vec<(f64, f64)> = study
+        .models
+        .iter()
+        .filter_map(|m| m.casa.measured().map(|c| (c.bcf_hz, m.period_s)))
+        .collect();
+    if bcfs.is_empty() {
+        return None;
+    }
+    let fs = cfg.casa.frame_rate_hz;
+    let w = cfg.casa.smoothing_points as f64;
+    let span = cfg.direct_s - w / fs;
+    let mut most = (0usize, 0.0);
+    for &(b, _) in &bcfs {
+        let n = bcfs.iter().filter(|(x, _)| (x - b).abs() < 1e-6).count();
+        if n > most.0 {
+            most = (n, b);
+        }
+    }
+    let beat_hz = bcfs.iter().map(|(_, p)| 1.0 / p).fold(0.0, f64::max);
+    Some(format!(
+        "BCF counts the crossings of the average path in the window: a whole number over the \
+         window's span (≈ {span:.2} s at {fs:.0} frames/s after the {w:.0}-point average), so it \
+         moves in steps of ≈ {:.1} Hz. A beat of up to {beat_hz:.0} Hz is only {:.1} frames per beat \
+         at {fs:.0} frames/s, too few for the {w:.0}-point average path to follow the head's two \
+         crossings per beat: models with the same beat frequency, sampled alike, then count the \
+         same crossings whatever their shape. So {} of the {} models share BCF = {:.2} Hz: a \
+         property of the frame rate, the window and the shared beat frequency, not a difference \
+         (or a likeness) of the cells. The beat frequency itself is 1/`period_s` in `models.csv`.",
+        1.0 / span,
+        fs / beat_hz,
+        most.0,
+        bcfs.len(),
+        most.1
+    ))
+}
+
 fn accumulation_text(a: Accumulation) -> &'static str {
     match a {
         Accumulation::AtSurface => "at the surface",
@@ -492,10 +540,10 @@ fn write_report(
     writeln!(r, "# spermsim study near a surface\n")?;
     writeln!(
         r,
-        "{} models started with the head centroid {:.1} µm above the lower wall of {}, head axis parallel to the wall, flat side facing it, at beat phase 0; viscosity {:.3} mPa·s. Wall time {:.1} s (spermsim {}).\n",
+        "{} models started with the head centroid {:.1} µm {}, head axis parallel to the wall, flat side facing it, at beat phase 0; viscosity {:.3} mPa·s. Wall time {:.1} s (spermsim {}).\n",
         study.models.len(),
         cfg.start_height_m * 1e6,
-        surface_text(study.surface),
+        start_text(study.surface),
         cfg.viscosity_pa_s * 1e3,
         seconds,
         env!("CARGO_PKG_VERSION")
@@ -641,6 +689,9 @@ fn write_report(
             c[4],
             c[5]
         )?;
+    }
+    if let Some(note) = bcf_note(study, cfg) {
+        writeln!(r, "\n{note}")?;
     }
     writeln!(r, "\n## The period map against the direct window\n")?;
     writeln!(r, "| model | periods | height (µm) | position (µm) | angle (°) | relative | nodes (blocked) | substituted look-ups | direct periods | solves | seconds |")?;
