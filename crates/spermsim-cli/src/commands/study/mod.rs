@@ -408,6 +408,9 @@ impl Bar {
         let mut s = self.state.lock().unwrap_or_else(|e| e.into_inner());
         if *s != Some(p.stage) {
             *s = Some(p.stage);
+            // A new stage: count and clock from zero, so neither the previous stage's count
+            // (16/15) nor its rate (the time estimate) carries over.
+            self.bar.reset();
             self.bar.set_prefix(p.stage.as_str());
             self.bar.set_length(p.total as u64);
             self.bar.set_message(match p.stage {
@@ -422,15 +425,15 @@ impl Bar {
                 Stage::Sensitivity => "conclusions under the variants",
             });
         }
-        self.bar.set_position(p.done as u64);
+        self.bar.set_position(p.done.min(p.total) as u64);
     }
 
     fn stage(&self, name: &'static str, total: u64) {
         let mut s = self.state.lock().unwrap_or_else(|e| e.into_inner());
         *s = None;
+        self.bar.reset();
         self.bar.set_prefix(name);
         self.bar.set_length(total);
-        self.bar.set_position(0);
         self.bar.set_message("");
     }
 

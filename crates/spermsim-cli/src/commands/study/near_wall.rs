@@ -130,9 +130,30 @@ pub fn run(a: &Args, boundary: BoundaryArg) -> Result<()> {
         let b = indicatif::ProgressBar::new(cfg.cells.len() as u64);
         b.set_style(
             indicatif::ProgressStyle::with_template(
-                "near wall [{bar:40}] {pos}/{len} models ({elapsed}, ~{eta} left)",
+                "near wall [{bar:40}] {pos}/{len} models ({elapsed}, {mean_eta})",
             )
             .map_err(|e| anyhow!("{e}"))?
+            // The time left from the mean time per finished model, not indicatif's recent
+            // rate: models finish in bursts on a few cores, which made that estimate jump.
+            .with_key(
+                "mean_eta",
+                |st: &indicatif::ProgressState, w: &mut dyn std::fmt::Write| {
+                    let done = st.pos();
+                    let text = match st.len() {
+                        Some(len) if done > 0 && len >= done => {
+                            let per = st.elapsed().as_secs_f64() / done as f64;
+                            let left = per * (len - done) as f64;
+                            format!(
+                                "~{:.0} min {:02.0} s left",
+                                (left / 60.0).floor(),
+                                left % 60.0
+                            )
+                        }
+                        _ => "time left: after the first model".to_string(),
+                    };
+                    let _ = w.write_str(&text);
+                },
+            )
             .progress_chars("=> "),
         );
         b

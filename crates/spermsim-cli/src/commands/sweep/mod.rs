@@ -153,6 +153,19 @@ fn names(files: &[PathBuf]) -> String {
         .join(", ")
 }
 
+/// A spinner for the checks before the first point runs (every point's config through the
+/// run's own checks, each head's resistance: seconds for a large sweep), so the sweep is never
+/// silent before its bar appears.
+fn preparing(quiet: bool) -> indicatif::ProgressBar {
+    if quiet || !std::io::stderr().is_terminal() {
+        return indicatif::ProgressBar::hidden();
+    }
+    let s = indicatif::ProgressBar::new_spinner();
+    s.set_message("sweep: checking every point's config before the first run…");
+    s.enable_steady_tick(std::time::Duration::from_millis(120));
+    s
+}
+
 fn bar(n: usize, quiet: bool) -> Result<indicatif::ProgressBar> {
     if quiet || !std::io::stderr().is_terminal() {
         return Ok(indicatif::ProgressBar::hidden());
@@ -208,6 +221,7 @@ fn start(args: &Args) -> Result<()> {
             bail!("--tasks 0: at least one array task");
         }
     }
+    let spinner = preparing(args.quiet);
     let sweep = file::read(sweep_path)?;
     let sweep_text = sweep.text.clone();
     let prepared = prepare::prepare(sweep)?;
@@ -262,6 +276,7 @@ fn start(args: &Args) -> Result<()> {
             }
         }
     };
+    spinner.finish_and_clear();
     let manifest = &prepared.manifest;
 
     if !args.slurm {
