@@ -593,9 +593,13 @@ fn bad_meshes(normal: &str) -> Vec<Case> {
         case("mesh-name-traversal", &["mesh", "--cell", "c.toml"], &[])
             .with("c.toml", named("../../escape"))
             .ok(&["_.._escape.stl"]),
-        case("mesh-name-empty", &["mesh", "--cell", "c.toml"], &[])
-            .with("c.toml", named(""))
-            .ok(&["cell.stl"]),
+        // An empty name labels no output: refused where the cell is read.
+        case(
+            "mesh-name-empty",
+            &["mesh", "--cell", "c.toml"],
+            &["c.toml, line 2", "`name`", "needs a name"],
+        )
+        .with("c.toml", named("")),
         case(
             "mesh-name-hidden",
             &["mesh", "--cell", "c.toml", "--format", "obj"],
