@@ -220,3 +220,69 @@ fn resistance_takes_the_viscosity_in_mpa_s() {
         "{e}"
     );
 }
+
+/// The study's closing line names a best model only when its rank is resolved and it is the
+/// only one that can rank first; else it names the tie. The report opens with the summary of
+/// findings, and says that reach counts first passage.
+#[test]
+fn study_line_names_no_winner_the_intervals_do_not_separate() {
+    let d = scratch("study-line");
+    let out = d.join("st");
+    let o = bin()
+        .args([
+            "study",
+            "--cells",
+            "A,B,E",
+            "--duration-s",
+            "1",
+            "--predict-minutes",
+            "2",
+            "--population",
+            "8",
+            "--direct",
+            "none",
+            "--sensitivity",
+            "none",
+            "--seeds",
+            "1",
+            "--no-videos",
+            "--out",
+            s(&out),
+        ])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let line = String::from_utf8_lossy(&o.stderr).into_owned();
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let rows = summary["table1"].as_array().unwrap();
+    let first: Vec<&serde_json::Value> = rows.iter().filter(|r| r["rank_range"][0] == 1).collect();
+    let resolved = first.len() == 1 && first[0]["rank_range"][1] == 1;
+    if resolved {
+        assert!(line.contains("best chance to reach"), "{line}");
+    } else {
+        assert!(
+            !line.contains("best chance"),
+            "a tie named as a winner: {line}"
+        );
+        assert!(line.contains("tied at ranks 1–"), "{line}");
+        for r in &first {
+            assert!(line.contains(r["id"].as_str().unwrap()), "{line}");
+        }
+    }
+    let report = std::fs::read_to_string(out.join("report.md")).unwrap();
+    let first_section = report.find("\n## ").map(|i| &report[i..i + 30]).unwrap();
+    assert!(
+        first_section.contains("Summary of findings"),
+        "{first_section}"
+    );
+    assert!(
+        report.contains("first passage"),
+        "reach is defined where it appears"
+    );
+    assert!(
+        report.contains("pg·µm/s") && !report.contains("kg·m/s) |"),
+        "momenta in pg·µm/s"
+    );
+    let _ = std::fs::remove_dir_all(&d);
+}
