@@ -801,7 +801,10 @@ fn write_wall_figures(dir: &Path, run: &BoundedRun, setup: &Setup) -> Result<()>
     let h_um: Vec<f64> = run.height_m.iter().map(|h| h * 1e6).collect();
     plot::line_plot(
         &dir.join("height"),
-        &format!("{name}: height of the head centroid above the wall"),
+        &format!(
+            "Fig. {}: {name}, height of the head centroid above the wall",
+            plot::captions::number("height")
+        ),
         "t (s)",
         "height (µm)",
         &[plot::Series2::line("head centroid", thin(&h_um))],
@@ -809,7 +812,10 @@ fn write_wall_figures(dir: &Path, run: &BoundedRun, setup: &Setup) -> Result<()>
     .map_err(|e| anyhow!("height figure: {e}"))?;
     plot::line_plot(
         &dir.join("pitch"),
-        &format!("{name}: pitch of the head axis to the wall"),
+        &format!(
+            "Fig. {}: {name}, pitch of the head axis to the wall",
+            plot::captions::number("pitch")
+        ),
         "t (s)",
         "pitch (°, + away from the wall)",
         &[plot::Series2::line("head axis", thin(&run.pitch_deg))],
@@ -822,7 +828,8 @@ fn write_wall_figures(dir: &Path, run: &BoundedRun, setup: &Setup) -> Result<()>
     plot::projections(
         &dir.join("path_from_above"),
         &format!(
-            "{name}: path seen from above, {:.1} s",
+            "Fig. {}: {name}, path seen from above, {:.1} s",
+            plot::captions::number("path_from_above"),
             run.t.last().unwrap_or(&0.0)
         ),
         ["x (µm)", "y (µm)", "z (µm)"],
@@ -957,7 +964,8 @@ fn write_head_path(dir: &Path, traj: &Track<'_>, name: &str) -> Result<()> {
     plot::projections_3d(
         &dir.join("head_path"),
         &format!(
-            "{name}: head path, {:.1} s",
+            "Fig. {}: {name}, head path, {:.1} s",
+            plot::captions::number("head_path"),
             traj.t.last().copied().unwrap_or(0.0)
         ),
         ["x (µm)", "y (µm)", "z (µm)"],

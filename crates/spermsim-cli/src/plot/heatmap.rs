@@ -128,6 +128,7 @@ impl HeatMaps {
             }
             wmax + 12 + AXIS_PX as u32 + 8
         };
+        super::raster::note_axes(&self.x_label, &self.y_label);
         let mut chart = ChartBuilder::on(&main)
             .margin_top(10)
             .margin_right(14)

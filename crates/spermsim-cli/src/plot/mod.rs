@@ -30,6 +30,8 @@
 //!   never panics. Series longer than [`MAX_POINTS`] are thinned by uniform striding (the last
 //!   point kept) to keep SVGs small.
 
+pub mod captions;
+pub mod grid;
 pub mod heatmap;
 mod panels;
 mod raster;
@@ -37,7 +39,7 @@ mod render;
 pub mod study;
 mod style;
 
-pub use raster::{record_texts, TextBox};
+pub use raster::{record_layout, record_texts, AxisLabels, TextBox};
 pub use style::{palette_color, sequential, Rgb, PALETTE};
 
 use panels::N_TICKS;
@@ -144,6 +146,13 @@ impl Style {
             ..self
         }
     }
+    /// The same style `px` pixels wide.
+    pub fn with_width(self, px: u32) -> Self {
+        Style {
+            width: px.max(1),
+            ..self
+        }
+    }
 }
 
 /// One named 2D data series, in display units.
@@ -174,6 +183,10 @@ impl Series2 {
             style: Style::points(),
         }
     }
+    /// The same series with another style.
+    pub fn with_style(self, style: Style) -> Self {
+        Series2 { style, ..self }
+    }
 }
 
 /// One named 3D polyline (a flagellar centreline, a head path), in display units.
@@ -185,6 +198,8 @@ pub struct Curve3 {
     pub points: Vec<[f64; 3]>,
     /// Explicit colour; `None` takes the palette colour of the curve's position.
     pub color: Option<Rgb>,
+    /// Line width in pixels (2 unless set).
+    pub width: u32,
 }
 
 impl Curve3 {
@@ -194,12 +209,20 @@ impl Curve3 {
             label: label.into(),
             points,
             color: None,
+            width: 2,
         }
     }
     /// The same curve in colour `c`.
     pub fn with_color(self, c: Rgb) -> Self {
         Curve3 {
             color: Some(c),
+            ..self
+        }
+    }
+    /// The same curve drawn `px` pixels wide.
+    pub fn with_width(self, px: u32) -> Self {
+        Curve3 {
+            width: px.max(1),
             ..self
         }
     }
@@ -230,7 +253,7 @@ impl Projection {
     }
 }
 
-fn thin<T: Copy>(pts: &[T]) -> Vec<T> {
+pub(crate) fn thin<T: Copy>(pts: &[T]) -> Vec<T> {
     if pts.len() <= MAX_POINTS {
         return pts.to_vec();
     }
@@ -257,7 +280,7 @@ fn check_finite<'a>(
     Ok(())
 }
 
-fn check_series(series: &[Series2]) -> Result<(), PlotError> {
+pub(crate) fn check_series(series: &[Series2]) -> Result<(), PlotError> {
     if series.iter().all(|s| s.points.is_empty()) {
         return Err(PlotError::Empty("no series has any point".into()));
     }
@@ -309,7 +332,7 @@ const MIN_TITLE_PX: f64 = 24.0;
 
 /// Splits the figure under its title into the plotting region and, if there is a legend, a
 /// legend column on the right (already drawn). The title is shrunk to fit the figure's width.
-fn body_and_legend<DB: DrawingBackend>(
+pub(crate) fn body_and_legend<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
     title: &str,
     legend: &[Entry],
@@ -408,6 +431,7 @@ pub(crate) struct Projections {
     curves: Vec<Line3>,
     views: Vec<Projection>,
     equal_aspect: bool,
+    own_scale: bool,
     bounds: Bounds3,
     legend: Vec<Entry>,
     note: Option<String>,
@@ -492,6 +516,11 @@ impl Scene for Projections {
                 Some(_) => {
                     let (i, j, mut xr, mut yr, _, pw, ph) =
                         plane_iter.next().ok_or("plane bookkeeping")?;
+                    let scale = if self.own_scale {
+                        ((b.hi[i] - b.lo[i]) * 1.08 / pw).max((b.hi[j] - b.lo[j]) * 1.08 / ph)
+                    } else {
+                        scale
+                    };
                     if self.equal_aspect && scale > 0.0 {
                         let cx = 0.5 * (b.lo[i] + b.hi[i]);
                         let cy = 0.5 * (b.lo[j] + b.hi[j]);
@@ -538,7 +567,7 @@ fn projections_scene(
         .map(|(i, c)| Line3 {
             pts: thin(&c.points),
             color: series_color(i, c.color),
-            width: 2,
+            width: c.width,
         })
         .collect();
     let legend = legend_of(
@@ -554,6 +583,7 @@ fn projections_scene(
         curves: lines,
         views: views.to_vec(),
         equal_aspect,
+        own_scale: false,
         bounds,
         legend,
         note: None,
@@ -596,18 +626,60 @@ pub fn projections(
             views.len()
         )));
     }
+    projections_scaled(
+        stem,
+        title,
+        axis_labels,
+        curves,
+        views,
+        if equal_aspect {
+            PlaneScale::Shared
+        } else {
+            PlaneScale::Fit
+        },
+    )
+}
+
+/// How the plane panels of [`projections_scaled`] are scaled.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum PlaneScale {
+    /// Each axis fits its data.
+    Fit,
+    /// Equal aspect, one length scale shared by every plane panel.
+    Shared,
+    /// Equal aspect, each plane panel on its own scale (so that a small cross-section, e.g.
+    /// the y–z view of a flagellum, fills its panel).
+    Own,
+}
+
+/// As [`projections`], with the plane panels scaled as `scale` says.
+pub fn projections_scaled(
+    stem: &Path,
+    title: &str,
+    axis_labels: [&str; 3],
+    curves: &[Curve3],
+    views: &[Projection],
+    scale: PlaneScale,
+) -> Result<Vec<PathBuf>, PlotError> {
+    if views.is_empty() || views.len() > 4 {
+        return Err(PlotError::Invalid(format!(
+            "projections: {} views requested, 1 to 4 supported",
+            views.len()
+        )));
+    }
     check_curves(curves, "")?;
     let bounds = Bounds3::of(curves.iter().map(|c| c.points.as_slice()))
         .ok_or_else(|| PlotError::Empty("no curve has any point".into()))?;
-    let scene = projections_scene(
+    let mut scene = projections_scene(
         FIGURE_SIZE,
         title,
         axis_labels,
         curves,
         views,
-        equal_aspect,
+        scale != PlaneScale::Fit,
         bounds,
     );
+    scene.own_scale = scale == PlaneScale::Own;
     render::write_png_svg(stem, &scene)
 }
 
@@ -678,6 +750,7 @@ pub fn bar_chart<C: AsRef<str>, G: AsRef<str>>(
 
 struct Ranges {
     title: String,
+    x_label: String,
     y_label: String,
     categories: Vec<String>,
     span: panels::Span,
@@ -691,8 +764,17 @@ impl Scene for Ranges {
     }
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
         let area = body_and_legend(root, &self.title, &self.legend)?;
+        raster::note_axes(
+            if self.x_label.is_empty() {
+                "<categories>"
+            } else {
+                &self.x_label
+            },
+            &self.y_label,
+        );
         panels::draw_spans(
             &area,
+            &self.x_label,
             &self.y_label,
             &self.categories,
             std::slice::from_ref(&self.span),
@@ -714,10 +796,44 @@ pub fn range_chart<C: AsRef<str>>(
     (mid_label, mid): (&str, &[f64]),
     reference: Option<(f64, &str)>,
 ) -> Result<Vec<PathBuf>, PlotError> {
+    range_chart_with(
+        stem,
+        title,
+        "",
+        y_label,
+        categories,
+        (range_label, low, high),
+        (mid_label, mid),
+        None,
+        reference,
+    )
+}
+
+/// As [`range_chart`], with a horizontal axis title (`x_label`, e.g. `"cell model"`; empty for
+/// none) and optional whiskers (legend label, low, high per category), e.g. the 5th and 95th
+/// percentiles around the interquartile bar.
+#[allow(clippy::too_many_arguments)]
+pub fn range_chart_with<C: AsRef<str>>(
+    stem: &Path,
+    title: &str,
+    x_label: &str,
+    y_label: &str,
+    categories: &[C],
+    (range_label, low, high): (&str, &[f64], &[f64]),
+    (mid_label, mid): (&str, &[f64]),
+    whiskers: Option<(&str, &[f64], &[f64])>,
+    reference: Option<(f64, &str)>,
+) -> Result<Vec<PathBuf>, PlotError> {
     if categories.is_empty() {
         return Err(PlotError::Empty("range chart has no category".into()));
     }
-    for (name, vals) in [(range_label, low), (range_label, high), (mid_label, mid)] {
+    let (w_label, w_lo, w_hi) = whiskers.unwrap_or(("", &[], &[]));
+    let mut checks = vec![(range_label, low), (range_label, high), (mid_label, mid)];
+    if whiskers.is_some() {
+        checks.push((w_label, w_lo));
+        checks.push((w_label, w_hi));
+    }
+    for (name, vals) in checks {
         if vals.len() != categories.len() {
             return Err(PlotError::Invalid(format!(
                 "range chart `{name}` has {} values for {} categories",
@@ -734,15 +850,24 @@ pub fn range_chart<C: AsRef<str>>(
     let legend = legend_of([
         (range_label, color, Swatch::Block),
         (mid_label, style::AXIS, Swatch::Line),
+        (w_label, style::AXIS, Swatch::Line),
     ]);
     let scene = Ranges {
         title: title.to_string(),
+        x_label: x_label.to_string(),
         y_label: y_label.to_string(),
         categories: categories.iter().map(|c| c.as_ref().to_string()).collect(),
         span: panels::Span {
             ranges: (0..categories.len())
                 .map(|i| (low[i], high[i], Some(mid[i])))
                 .collect(),
+            whiskers: if whiskers.is_some() {
+                (0..categories.len())
+                    .map(|i| Some((w_lo[i], w_hi[i])))
+                    .collect()
+            } else {
+                Vec::new()
+            },
             color,
         },
         reference: reference.map(|(v, l)| (v, l.to_string())),

@@ -132,6 +132,7 @@ pub(crate) fn draw_panel2<DB: DrawingBackend>(
     yr: (f64, f64),
     lines: &[Line2],
 ) -> Result<(), String> {
+    super::raster::note_axes(x_label, y_label);
     let tx = ticks(xr.0, xr.1, N_TICKS);
     let ty = ticks(yr.0, yr.1, N_TICKS);
     let y_area = y_area_width(area, &ty)?;
@@ -622,16 +623,21 @@ pub(crate) fn draw_bars<DB: DrawingBackend>(
         .iter()
         .map(|(vals, color)| Span {
             ranges: vals.iter().map(|&v| (0.0, v, None)).collect(),
+            whiskers: Vec::new(),
             color: *color,
         })
         .collect();
-    draw_spans(area, y_label, categories, &spans, None)
+    super::raster::note_axes("<categories>", y_label);
+    draw_spans(area, "", y_label, categories, &spans, None)
 }
 
 /// One group of [`draw_spans`]: per category a bar from `.0` to `.1` and an optional mark
 /// (e.g. the median) across it.
 pub(crate) struct Span {
     pub ranges: Vec<(f64, f64, Option<f64>)>,
+    /// Per category an optional thin line between two values (e.g. the 5th and 95th
+    /// percentiles), drawn behind the bar; empty for none.
+    pub whiskers: Vec<Option<(f64, f64)>>,
     pub color: RGBColor,
 }
 
@@ -640,6 +646,7 @@ pub(crate) struct Span {
 /// optional dashed horizontal reference line (value, label).
 pub(crate) fn draw_spans<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
+    x_label: &str,
     y_label: &str,
     categories: &[String],
     groups: &[Span],
@@ -653,6 +660,10 @@ pub(crate) fn draw_spans<DB: DrawingBackend>(
                 ymin = ymin.min(v);
                 ymax = ymax.max(v);
             }
+        }
+        for &(a, b) in g.whiskers.iter().flatten() {
+            ymin = ymin.min(a.min(b));
+            ymax = ymax.max(a.max(b));
         }
     }
     if let Some((v, _)) = reference {
@@ -681,6 +692,10 @@ pub(crate) fn draw_spans<DB: DrawingBackend>(
         (widest + 24).min(area.dim_in_pixel().1 / 3)
     } else {
         X_AREA - AXIS_PX as u32 - 10
+    } + if x_label.is_empty() {
+        0
+    } else {
+        AXIS_PX as u32 + 14
     };
     let mut chart = ChartBuilder::on(area)
         .margin_top(M_TOP)
@@ -718,6 +733,22 @@ pub(crate) fn draw_spans<DB: DrawingBackend>(
         (x0, x0 + 0.92 * slot)
     };
     for (k, span) in groups.iter().enumerate() {
+        for (i, w) in span.whiskers.iter().enumerate() {
+            if let Some((a, b)) = *w {
+                let (x0, x1) = across(i, k);
+                let xm = 0.5 * (x0 + x1);
+                let cap = 0.15 * (x1 - x0);
+                for seg in [
+                    [(xm, a), (xm, b)],
+                    [(xm - cap, a), (xm + cap, a)],
+                    [(xm - cap, b), (xm + cap, b)],
+                ] {
+                    chart
+                        .draw_series(LineSeries::new(seg, AXIS.stroke_width(2)))
+                        .map_err(re)?;
+                }
+            }
+        }
         chart
             .draw_series(span.ranges.iter().enumerate().map(|(i, &(a, b, _))| {
                 let (x0, x1) = across(i, k);
@@ -776,6 +807,17 @@ pub(crate) fn draw_spans<DB: DrawingBackend>(
         let x = x - ax0;
         area.draw(&Text::new(c.clone(), (x, y), label_style.clone()))
             .map_err(re)?;
+    }
+    if !x_label.is_empty() {
+        let (pw, _) = pa.dim_in_pixel();
+        let (_, ah) = area.dim_in_pixel();
+        let x = pa.get_base_pixel().0 - ax0 + pw as i32 / 2;
+        area.draw(&Text::new(
+            x_label.to_string(),
+            (x, ah as i32 - M_BOTTOM as i32 - 4),
+            font(AXIS_PX).pos(Pos::new(HPos::Center, VPos::Bottom)),
+        ))
+        .map_err(re)?;
     }
     frame(&pa)
 }

@@ -100,6 +100,40 @@ impl TextBox {
 }
 
 static RECORDED: std::sync::Mutex<Option<Vec<TextBox>>> = std::sync::Mutex::new(None);
+static AXES: std::sync::Mutex<Option<Vec<AxisLabels>>> = std::sync::Mutex::new(None);
+
+/// The two axis titles of one drawn panel (an empty string: the axis has no title), recorded
+/// by [`record_layout`] so that tests can check that every axis names its quantity and unit.
+#[derive(Debug, Clone, PartialEq)]
+pub struct AxisLabels {
+    /// Title of the horizontal axis.
+    pub x: String,
+    /// Title of the vertical axis.
+    pub y: String,
+}
+
+/// Notes the axis titles of a panel being drawn (only while [`record_layout`] runs). Each of
+/// PNG and SVG draws the panel, so every panel is noted twice.
+pub(crate) fn note_axes(x: &str, y: &str) {
+    if let Some(v) = AXES.lock().unwrap_or_else(|e| e.into_inner()).as_mut() {
+        v.push(AxisLabels {
+            x: x.to_string(),
+            y: y.to_string(),
+        });
+    }
+}
+
+/// Like [`record_texts`], and also returns the axis titles of every panel drawn meanwhile.
+pub fn record_layout<R>(f: impl FnOnce() -> R) -> (R, Vec<TextBox>, Vec<AxisLabels>) {
+    *AXES.lock().unwrap_or_else(|e| e.into_inner()) = Some(Vec::new());
+    let (r, texts) = record_texts(f);
+    let axes = AXES
+        .lock()
+        .unwrap_or_else(|e| e.into_inner())
+        .take()
+        .unwrap_or_default();
+    (r, texts, axes)
+}
 
 /// Run `f` and return, with its result, every text laid out on a raster canvas meanwhile (on
 /// any thread). Meant for tests of the layout; recordings do not nest.

@@ -51,9 +51,15 @@ const TILE_VIEW: u32 = 224;
 const TILE_HEADER_H: u32 = 56;
 const TILE_MARGIN: u32 = 10;
 
-/// Forward (red) and lateral (blue) bars of the grouped panel of [`kinetics_figure`]
-/// (ColorBrewer *Set1* red and blue).
-pub const GROUPED_COLORS: [Rgb; 2] = [[0xe4, 0x1a, 0x1c], [0x37, 0x7e, 0xb8]];
+/// Forward (dark grey) and lateral (light grey) bars of the grouped panel of
+/// [`kinetics_figure`]: greys, so that they cannot be mistaken for the models' colours.
+pub const GROUPED_COLORS: [Rgb; 2] = [[0x3a, 0x3a, 0x3a], [0xb0, 0xb0, 0xb0]];
+
+/// Colour of the models other than the highlighted one in the prediction-error curves.
+pub const OTHER_MODELS_GREY: Rgb = [0xbd, 0xbd, 0xbd];
+
+/// Colour of the raw head paths under the beat-averaged ones in the offset-paths figure.
+pub const RAW_PATH_GREY: Rgb = [0xa8, 0xa8, 0xa8];
 
 /// One model in a study figure: id (`"A"`), legend label (`"A normal"`), colour
 /// (`palette_color(i)`).
@@ -196,14 +202,9 @@ fn captioned<DB: DrawingBackend>(
     area.titled(&text, style).map_err(re)
 }
 
-/// Label of the decade 10^k on a logarithmic axis: plain decimals from 0.001 to 10 000,
-/// otherwise `10` with a superscript exponent.
+/// Label of the decade 10^k on a logarithmic axis: always `10` with a superscript exponent
+/// (`10⁻³`, `10⁰`, `10⁴`), so that the labels of one axis never mix two notations.
 pub fn decade_label(k: i32) -> String {
-    if (-3..=4).contains(&k) {
-        let v = 10f64.powi(k);
-        let decimals = (-k).max(0) as usize;
-        return format!("{v:.decimals$}");
-    }
     const SUP: [char; 10] = ['⁰', '¹', '²', '³', '⁴', '⁵', '⁶', '⁷', '⁸', '⁹'];
     let mut s = String::from("10");
     if k < 0 {
@@ -494,6 +495,7 @@ fn draw_bar_panel<DB: DrawingBackend>(
         .build_cartesian_2d(-0.5..(n as f64 - 0.5), y.axis())
         .map_err(re)?;
     let fmt_y = |v: &f64| y.label_of(*v);
+    super::raster::note_axes("<categories>", y_label);
     chart
         .configure_mesh()
         .disable_x_mesh()
@@ -675,6 +677,7 @@ fn draw_log_curves<DB: DrawingBackend>(
         None => fx.format(*v),
     };
     let fmt_y = |v: &f64| y.label_of(*v);
+    super::raster::note_axes(x_label, y_label);
     chart
         .configure_mesh()
         .x_labels(nx)
@@ -888,6 +891,10 @@ pub struct PredictionLabels {
     pub curves_y: String,
     /// Logarithmic time axis (points at t ≤ 0 left out).
     pub log_x: bool,
+    /// Draw only this model's curves in its colour and every other model's thin and grey
+    /// underneath (fifteen coloured curves on one panel cannot be told apart); `None`: all in
+    /// their colours.
+    pub highlight: Option<usize>,
 }
 
 impl Default for PredictionLabels {
@@ -899,6 +906,7 @@ impl Default for PredictionLabels {
             curves_x: "t (s)".into(),
             curves_y: "distance (µm)".into(),
             log_x: false,
+            highlight: None,
         }
     }
 }
@@ -1055,11 +1063,20 @@ pub fn prediction_error_figure_with(
                 curve_names.len() - 1
             }
         };
+        let grey = labels.highlight.is_some_and(|h| h != *m);
         lc.push(LogCurve {
             pts: super::thin(pts),
-            color: rgb(models[*m].color),
+            color: if grey {
+                rgb(OTHER_MODELS_GREY)
+            } else {
+                rgb(models[*m].color)
+            },
             dash,
         });
+    }
+    // The grey curves first, so that the highlighted ones lie on top.
+    if labels.highlight.is_some() {
+        lc.sort_by_key(|c| c.color != rgb(OTHER_MODELS_GREY));
     }
     let n = series.len();
     let bars: Vec<Vec<Bar>> = series
@@ -1940,6 +1957,7 @@ impl Scene for OffsetPaths {
                 .build_cartesian_2d(TickedAxis::new(xr.0, xr.1, tx.values.clone()), yr.0..yr.1)
                 .map_err(re)?;
             let fmt_x = move |v: &f64| fx.format(*v);
+            super::raster::note_axes(&panel.x_label, &panel.y_label);
             chart
                 .configure_mesh()
                 .x_labels(nx)
@@ -1972,7 +1990,7 @@ impl Scene for OffsetPaths {
                 chart
                     .draw_series(LineSeries::new(
                         shift(&path.raw),
-                        rgb(tint(c, 0.55)).stroke_width(1),
+                        rgb(RAW_PATH_GREY).stroke_width(1),
                     ))
                     .map_err(re)?;
                 chart
@@ -2066,7 +2084,15 @@ pub fn offset_paths_figure(
     }
     let scene = OffsetPaths {
         title: title.to_string(),
-        legend: model_legend(models),
+        // The rows carry the ids; the key explains the two line styles instead.
+        legend: vec![
+            ("raw path".to_string(), rgb(RAW_PATH_GREY), Swatch::Line),
+            (
+                "beat-averaged (model colour)".to_string(),
+                rgb(models[0].color),
+                Swatch::Line,
+            ),
+        ],
         ids: models.iter().map(|m| m.id.clone()).collect(),
         colors: models.iter().map(|m| m.color).collect(),
         panels: panels_in.to_vec(),

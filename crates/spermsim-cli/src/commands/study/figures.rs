@@ -8,7 +8,9 @@ use crate::plot::study::{
     self as study_plot, BarPanel, ErrorCurve, ModelStyle, OffsetPanel, OffsetPath,
     PredictionLabels, Survival, TileLines,
 };
-use crate::plot::{self, palette_color, sequential, Curve3, Projection};
+use crate::plot::captions::number;
+use crate::plot::grid::{panel_grid, Aspect, GridPanel};
+use crate::plot::{self, palette_color, sequential, Curve3, PlaneScale, Projection, Series2};
 use anyhow::{anyhow, Result};
 use glam::DVec3;
 use rayon::prelude::*;
@@ -27,25 +29,6 @@ const LABELS: [&str; 3] = ["x (µm)", "y (µm)", "z (µm)"];
 
 fn um(p: DVec3) -> [f64; 3] {
     (p * 1e6).to_array()
-}
-
-/// One curve per model, in the model's colour, from lab points in metres.
-fn model_curves(study: &StudyResult, pts: impl Fn(&ModelResult) -> &Vec<[f64; 3]>) -> Vec<Curve3> {
-    study
-        .models
-        .iter()
-        .enumerate()
-        .map(|(i, m)| {
-            Curve3::new(
-                label(m),
-                pts(m)
-                    .iter()
-                    .map(|p| [p[0] * 1e6, p[1] * 1e6, p[2] * 1e6])
-                    .collect(),
-            )
-            .with_color(palette_color(i))
-        })
-        .collect()
 }
 
 /// Legend label of a model.
@@ -115,19 +98,32 @@ pub fn write_figures(
     let mut curves = Vec::new();
     for f in 0..frames {
         let k = f * (n - 1) / frames;
-        let col = sequential(f as f64 / frames as f64);
-        curves.push(Curve3::new("", lab_flagellum(normal, c, k)?).with_color(col));
+        let col = sequential(f as f64 / (frames - 1) as f64);
+        // The flagella carry the key (time → colour); the heads share it unlabelled.
+        curves.push(
+            Curve3::new(format!("t = {:.3} s", c.t[k]), lab_flagellum(normal, c, k)?)
+                .with_color(col),
+        );
         curves.push(Curve3::new("", lab_head(normal, c, k)).with_color(col));
     }
-    plot::projections_3d(
+    plot::projections_scaled(
         &push("fig4_clamped_beat"),
         &format!(
-            "Fig. 4 analog: {} clamped at the head tip, 12 frames over {:.2} s",
+            "Fig. {}: cell {} ({}) clamped at the head tip, 12 frames over {:.2} s",
+            number("fig4_clamped_beat"),
+            normal.id,
             normal.name,
             c.duration_s()
         ),
         LABELS,
         &curves,
+        &[
+            Projection::Oblique,
+            Projection::Xy,
+            Projection::Xz,
+            Projection::Yz,
+        ],
+        PlaneScale::Own,
     )
     .map_err(plot_err("Fig. 4"))?;
     tick();
@@ -139,49 +135,45 @@ pub fn write_figures(
     let n = tr.poses.len();
     let turn = normal.helix.turn_period_s.min(tr.duration_s());
     let last = ((turn / tr.step_s).round() as usize).clamp(5, n - 1);
+    // Three frames (six tangle into one knot) and the head path over three turns, drawn wide
+    // and black so that it stands out from the flagella.
+    let path_end = ((3.0 * turn / tr.step_s).round() as usize).clamp(last, n - 1);
     let mut curves = vec![Curve3::new(
-        "head centroid path",
-        tr.poses[..=last].iter().map(|p| um(p.position)).collect(),
+        "head centroid path (3 turns)",
+        tr.poses[..=path_end].iter().map(|p| um(p.position)).collect(),
     )
-    .with_color([120, 120, 120])];
-    for f in 0..6 {
-        let k = f * last / 5;
-        let col = palette_color(f);
+    .with_color([0x20, 0x20, 0x20])
+    .with_width(3)];
+    for f in 0..3 {
+        let k = f * last / 3;
+        let col = palette_color([0, 1, 3][f]);
         let t = tr.t[k];
         curves.push(
             Curve3::new(format!("t = {:.3} s", t), lab_flagellum(normal, tr, k)?).with_color(col),
         );
         curves.push(Curve3::new("", lab_head(normal, tr, k)).with_color(col));
     }
-    plot::projections_3d(
+    plot::projections_scaled(
         &push("fig5_normal_swimming"),
         &format!(
-            "Fig. 5a analog: {} swimming, six frames over one turn ({:.3} s)",
-            normal.name, tr.t[last]
+            "Fig. {}: cell {} ({}) swimming, three frames over one turn ({:.3} s)",
+            number("fig5_normal_swimming"),
+            normal.id,
+            normal.name,
+            tr.t[last]
         ),
         LABELS,
         &curves,
-    )
-    .map_err(plot_err("Fig. 5"))?;
-    let head_only = vec![Curve3::new("head centroid", head_path(tr, 20_000))];
-    plot::projections(
-        &push("fig5_normal_head_path"),
-        &format!(
-            "Fig. 5b–e analog: {} head centroid path over {:.0} s",
-            normal.name,
-            tr.duration_s()
-        ),
-        LABELS,
-        &head_only,
         &[
             Projection::Oblique,
             Projection::Xy,
             Projection::Xz,
             Projection::Yz,
         ],
-        false,
+        PlaneScale::Own,
     )
-    .map_err(plot_err("Fig. 5 head path"))?;
+    .map_err(plot_err("Fig. 5"))?;
+    write_head_path_figure(&push("fig5_normal_head_path"), normal)?;
     tick();
 
     // Fig. 6: all paths, forward (x–y) and upward (x–z), one row per model, the beat-averaged
@@ -195,30 +187,32 @@ pub fn write_figures(
 
     // Fig. 8: the 15-minute paths (exact screw composition), x–y and x–z.
     let minutes = study.models[study.normal].prediction.duration_s / 60.0;
-    let curves = model_curves(study, |m| &m.prediction.screw_m);
-    plot::projections(
-        &push("fig8_15min_paths"),
+    let screw = |m: &ModelResult| m.prediction.screw_m.clone();
+    let stem8 = push("fig8_15min_paths");
+    write_paths_mm(
+        &stem8,
         &format!(
-            "Fig. 8 analog: predicted paths over {minutes:.0} min (screw composition), (a) x–y, (b) x–z"
+            "Fig. {}: predicted paths over {minutes:.0} min (exact screw composition)",
+            number("fig8_15min_paths")
         ),
-        LABELS,
-        &curves,
-        &[Projection::Xy, Projection::Xz],
+        study,
+        &screw,
         false,
     )
     .map_err(plot_err("Fig. 8"))?;
-    // The paper's method for comparison: the cubic extrapolations.
-    let curves = model_curves(study, |m| &m.prediction.poly_m);
-    plot::projections(
+    // The paper's method for comparison: the polynomial extrapolations.
+    let poly = |m: &ModelResult| m.prediction.poly_m.clone();
+    write_paths_mm(
         &push("fig8_polynomial_paths"),
         &format!(
-            "The paper's method: degree-{} fit to 17 s, extrapolated to {minutes:.0} min",
-            cfg.poly_degree
+            "Fig. {}: the paper's method, degree-{} fit to {:.0} s, extrapolated to {minutes:.0} min",
+            number("fig8_polynomial_paths"),
+            cfg.poly_degree,
+            cfg.run.duration_s
         ),
-        LABELS,
-        &curves,
-        &[Projection::Xy, Projection::Xz],
-        false,
+        study,
+        &poly,
+        true,
     )
     .map_err(plot_err("Fig. 8 polynomial"))?;
     tick();
@@ -248,6 +242,148 @@ pub fn write_figures(
     Ok(stems)
 }
 
+/// The normal cell's head path: the whole run in x–y and x–z (axes fitted, stretch stated)
+/// beside its first three beat periods enlarged at equal aspect.
+fn write_head_path_figure(stem: &Path, normal: &ModelResult) -> Result<()> {
+    let tr = &normal.trajectory;
+    let whole = head_path(tr, 20_000);
+    let beats = (3 * tr.steps_per_period.max(1)).min(tr.poses.len() - 1);
+    let few: Vec<[f64; 3]> = tr.poses[..=beats].iter().map(|p| um(p.position)).collect();
+    let plane = |pts: &[[f64; 3]], a: usize, b: usize| {
+        vec![Series2::line("", pts.iter().map(|p| (p[a], p[b])).collect())
+            .with_style(plot::Style::line().with_color(palette_color(0)).with_width(2))]
+    };
+    // The whole run: the raw path in grey (a band at this scale) under its average over each
+    // beat period, which shows the drift the band hides.
+    let all: Vec<[f64; 3]> = tr.poses.iter().map(|p| um(p.position)).collect();
+    let avg = moving_average(&all, tr.steps_per_period);
+    let whole_plane = |a: usize, b: usize| {
+        vec![
+            Series2::line("", whole.iter().map(|p| (p[a], p[b])).collect()).with_style(
+                plot::Style::line()
+                    .with_color(study_plot::RAW_PATH_GREY)
+                    .with_width(1),
+            ),
+            Series2::line("", avg.iter().step_by(4).map(|p| (p[a], p[b])).collect())
+                .with_style(plot::Style::line().with_color(palette_color(0)).with_width(3)),
+        ]
+    };
+    let t_few = tr.t[beats];
+    panel_grid(
+        stem,
+        &format!(
+            "Fig. {}: head centroid path of cell {} ({}), {:.0} s",
+            number("fig5_normal_head_path"),
+            normal.id,
+            normal.name,
+            tr.duration_s()
+        ),
+        plot::FIGURE_SIZE,
+        2,
+        &[
+            GridPanel::new("(a) x–y, whole run", LABELS[0], LABELS[1], whole_plane(0, 1))
+                .with_aspect(Aspect::FitStated),
+            GridPanel::new("(b) x–z, whole run", LABELS[0], LABELS[2], whole_plane(0, 2))
+                .with_aspect(Aspect::FitStated),
+            GridPanel::new(
+                format!("(c) x–y, first 3 beats ({t_few:.2} s)"),
+                LABELS[0],
+                LABELS[1],
+                plane(&few, 0, 1),
+            )
+            .with_aspect(Aspect::Equal),
+            GridPanel::new(
+                format!("(d) x–z, first 3 beats ({t_few:.2} s)"),
+                LABELS[0],
+                LABELS[2],
+                plane(&few, 0, 2),
+            )
+            .with_aspect(Aspect::Equal),
+        ],
+        &[
+            ("raw path".to_string(), study_plot::RAW_PATH_GREY),
+            ("beat-averaged".to_string(), palette_color(0)),
+        ],
+    )
+    .map_err(plot_err("Fig. 5 head path"))?;
+    Ok(())
+}
+
+/// Every model's predicted path in mm, x–y and x–z with the vertical exaggeration stated; with
+/// `zoom`, also the region near the origin enlarged (where slow models' short paths lie).
+fn write_paths_mm(
+    stem: &Path,
+    title: &str,
+    study: &StudyResult,
+    path_m: &dyn Fn(&ModelResult) -> Vec<[f64; 3]>,
+    zoom: bool,
+) -> std::result::Result<Vec<PathBuf>, plot::PlotError> {
+    let mm: Vec<Vec<[f64; 3]>> = study
+        .models
+        .iter()
+        .map(|m| path_m(m).iter().map(|p| p.map(|v| v * 1e3)).collect())
+        .collect();
+    let series = |a: usize, b: usize| -> Vec<Series2> {
+        mm.iter()
+            .enumerate()
+            .map(|(i, p)| {
+                Series2::line("", p.iter().map(|q| (q[a], q[b])).collect())
+                    .with_style(plot::Style::line().with_color(palette_color(i)).with_width(2))
+            })
+            .collect()
+    };
+    let lab = ["x (mm)", "y (mm)", "z (mm)"];
+    let mut panels = vec![
+        GridPanel::new("(a) x–y", lab[0], lab[1], series(0, 1)).with_aspect(Aspect::FitStated),
+        GridPanel::new("(b) x–z", lab[0], lab[2], series(0, 2)).with_aspect(Aspect::FitStated),
+    ];
+    let cols = if zoom {
+        // The zoom holds the short paths: those reaching at most a fifth as far as the longest
+        // (at least the shortest one).
+        let reach = |p: &Vec<[f64; 3]>| {
+            p.iter()
+                .map(|q| q[0].abs().max(q[1].abs()).max(q[2].abs()))
+                .fold(0.0, f64::max)
+        };
+        let mut ext: Vec<f64> = mm.iter().map(reach).collect();
+        ext.sort_by(f64::total_cmp);
+        let r = (0.2 * ext[ext.len() - 1]).max(ext[0]);
+        let inside: Vec<&Vec<[f64; 3]>> = mm.iter().filter(|p| reach(p) <= r).collect();
+        let bounds = |k: usize| {
+            let (lo, hi) = inside
+                .iter()
+                .flat_map(|p| p.iter().map(move |q| q[k]))
+                .fold((0.0f64, 0.0f64), |(a, b), v| (a.min(v), b.max(v)));
+            let pad = 0.05 * (hi - lo).max(1e-6);
+            (lo - pad, hi + pad)
+        };
+        let (xb, yb, zb) = (bounds(0), bounds(1), bounds(2));
+        panels.push(
+            GridPanel::new("(c) x–y near the origin", lab[0], lab[1], series(0, 1))
+                .with_aspect(Aspect::FitStated)
+                .with_x_range(xb.0, xb.1)
+                .with_y_range(yb.0, yb.1),
+        );
+        panels.push(
+            GridPanel::new("(d) x–z near the origin", lab[0], lab[2], series(0, 2))
+                .with_aspect(Aspect::FitStated)
+                .with_x_range(xb.0, xb.1)
+                .with_y_range(zb.0, zb.1),
+        );
+        2
+    } else {
+        1
+    };
+    let legend: Vec<(String, plot::Rgb)> = study
+        .models
+        .iter()
+        .enumerate()
+        .map(|(i, m)| (label(m), palette_color(i)))
+        .collect();
+    let size = if zoom { (1600, 1000) } else { plot::FIGURE_SIZE };
+    panel_grid(stem, title, size, cols, &panels, &legend)
+}
+
 /// Model styles (id, legend label, palette colour) in model order.
 pub fn styles(study: &StudyResult) -> Vec<ModelStyle> {
     study
@@ -272,50 +408,60 @@ fn write_fig7(stem: &Path, study: &StudyResult) -> Result<()> {
     let panels = [
         panel(
             "(a) maximum amplitude, swimming frame",
-            "µm",
+            "amplitude (µm)",
             col(&|m| m.measures.max_amplitude_swimming_frame_um),
         ),
         panel(
             "(b) wavelength λ = v/f (f: head rotation)",
-            "µm",
+            "λ (µm)",
             col(&|m| m.measures.linear_velocity_um_s / m.measures.head_rotation_frequency_hz),
         ),
         panel(
             "(c) frequency f: head rotation",
-            "Hz",
+            "f (Hz)",
             col(&|m| m.measures.head_rotation_frequency_hz),
         ),
         panel(
             "(d) distance along the progression axis",
-            "µm",
+            "distance (µm)",
             col(&|m| m.measures.distance_um),
         ),
         panel(
             "(e) angular velocity w = v/r",
-            "rad/s",
+            "w (rad/s)",
             col(&|m| m.measures.paper_angular_velocity_v_over_r_rad_s),
         ),
         panel(
             "(f) linear velocity",
-            "µm/s",
+            "v (µm/s)",
             col(&|m| m.measures.linear_velocity_um_s),
         ),
         panel(
-            "body-frame beat (not the paper's f)",
-            "Hz",
+            "(g) body-frame beat (not the paper's f)",
+            "beat frequency (Hz)",
             col(&|m| m.beat.beat_frequency_hz),
         ),
     ];
-    let fwd = col(&|m| m.measures.momentum_forward_kg_m_s * 1e18);
-    let lat = col(&|m| m.measures.momentum_lateral_kg_m_s * 1e18);
+    // kg·m/s → pg·µm/s: 1 pg = 1e-15 kg, 1 µm/s = 1e-6 m/s.
+    let fwd = col(&|m| m.measures.momentum_forward_kg_m_s * 1e21);
+    let lat = col(&|m| m.measures.momentum_lateral_kg_m_s * 1e21);
+    let run_s = study
+        .models
+        .first()
+        .map(|m| m.trajectory.duration_s())
+        .unwrap_or(0.0);
     study_plot::kinetics_figure(
         stem,
-        "Fig. 7 analog: kinetic parameters of the 15 models (17 s of free swimming)",
+        &format!(
+            "Fig. {}: kinetic parameters of the {} models ({run_s:.0} s of free swimming)",
+            number("fig7_kinetics"),
+            study.models.len()
+        ),
         &styles(study),
         &panels,
         Some((
-            "(g) momentum m·v: forward vs lateral (RMS)",
-            "1e-18 kg·m/s",
+            "(h) momentum m·v: forward vs lateral (RMS)",
+            "momentum (pg·µm/s)",
             ("forward", &fwd),
             ("lateral", &lat),
         )),
@@ -395,7 +541,8 @@ fn write_fig6(stem: &Path, study: &StudyResult, cfg: &StudyConfig) -> Result<()>
     study_plot::offset_paths_figure(
         stem,
         &format!(
-            "Fig. 6 analog: head paths over {:.0} s, averaged over each beat (dark) over the raw path (light)",
+            "Fig. {}: head paths over {:.0} s, raw (grey) and averaged over each beat",
+            number("fig6_paths"),
             cfg.run.duration_s
         ),
         &styles(study),
@@ -410,7 +557,12 @@ fn write_fig6(stem: &Path, study: &StudyResult, cfg: &StudyConfig) -> Result<()>
 }
 
 fn write_sensitivity(stem: &Path, sens: &spermsim::study::SensitivityResult) -> Result<()> {
-    let mut columns: Vec<String> = sens.variants.iter().map(|v| v.label.clone()).collect();
+    // "D_r" is the rotational diffusion coefficient: a real subscript in the figure.
+    let mut columns: Vec<String> = sens
+        .variants
+        .iter()
+        .map(|v| v.label.replace("D_r", "Dᵣ"))
+        .collect();
     let mut verdicts: Vec<&[spermsim::study::VerdictRow]> = sens
         .variants
         .iter()
@@ -457,7 +609,10 @@ fn write_sensitivity(stem: &Path, sens: &spermsim::study::SensitivityResult) -> 
         .collect();
     study_plot::survival_figure(
         stem,
-        "Which conclusions survive which variant (models that change under each cell's word)",
+        &format!(
+            "Fig. {}: which conclusions survive each variant (cells: the models that change)",
+            number("sensitivity")
+        ),
         &rows,
         &columns,
         &cells,
@@ -542,17 +697,24 @@ fn write_prediction_error(stem: &Path, study: &StudyResult) -> Result<()> {
         .collect();
     study_plot::prediction_error_figure_with(
         stem,
-        "How far the predictions are from the exact path, relative to the distance travelled",
+        &format!(
+            "Fig. {}: how far the predictions are from the exact path",
+            number("prediction_error")
+        ),
         &models,
         &series_ref,
         &curves,
         &PredictionLabels {
             bars_caption: format!("at the end: the polynomial after {minutes:.0} min, the screw after the direct check"),
-            bars_y: "distance / distance travelled".into(),
-            curves_caption: "over time (logarithmic)".into(),
+            bars_y: "error / distance travelled (fraction)".into(),
+            curves_caption: format!(
+                "over time (logarithmic): {} in colour, the other models grey",
+                label(&study.models[study.normal])
+            ),
             curves_x: "t (s)".into(),
-            curves_y: "distance / distance travelled".into(),
+            curves_y: "error / distance travelled (fraction)".into(),
             log_x: true,
+            highlight: Some(study.normal),
         },
     )
     .map_err(plot_err("prediction error"))?;
@@ -582,50 +744,64 @@ fn write_population(
             .collect::<Vec<f64>>()
     };
     let target = format!("target {:.0} µm", cfg.target_distance_m * 1e6);
-    plot::range_chart(
+    plot::range_chart_with(
         stem,
         &format!(
-            "Progress along the normal axis after {:.0} min, {} cells per model",
+            "Fig. {}: progress along the normal axis after {:.0} min, {} cells per model",
+            number("population_progress"),
             cfg.prediction_s / 60.0,
             cfg.population
         ),
+        "cell model",
         "progress (µm)",
         &ids,
         ("25th–75th percentile", &q(1), &q(3)),
         ("median", &q(2)),
+        Some(("5th–95th percentile", &q(0), &q(4))),
         Some((cfg.target_distance_m * 1e6, target.as_str())),
     )
     .map_err(plot_err("population"))?;
     let normal = &study.models[study.normal];
     if let Some(pop) = &normal.population {
-        let curves: Vec<Curve3> = pop
-            .paths
-            .iter()
-            .take(50)
-            .enumerate()
-            .map(|(i, c)| {
-                Curve3::new(
-                    "",
-                    c.positions_m
-                        .iter()
-                        .map(|p| [p[0] * 1e6, p[1] * 1e6, p[2] * 1e6])
-                        .collect(),
-                )
-                .with_color(sequential(i as f64 / pop.paths.len().max(1) as f64))
-            })
-            .collect();
-        plot::projections(
+        // Every simulated cell, one colour (the colour encodes nothing but the model), side by
+        // side at equal aspect so that each panel's range is the data's.
+        let plane = |a: usize, b: usize| -> Vec<Series2> {
+            pop.paths
+                .iter()
+                .map(|c| {
+                    Series2::line(
+                        "",
+                        c.positions_m
+                            .iter()
+                            .map(|p| (p[a] * 1e6, p[b] * 1e6))
+                            .collect(),
+                    )
+                    .with_style(
+                        plot::Style::line()
+                            .with_color(palette_color(study.normal))
+                            .with_width(1),
+                    )
+                })
+                .collect()
+        };
+        panel_grid(
             paths_stem,
             &format!(
-                "{}: {} noisy cells over {:.0} min, (a) x–y, (b) x–z",
+                "Fig. {}: all {} noisy {} cells over {:.0} min",
+                number("population_paths_normal"),
+                pop.paths.len(),
                 normal.name,
-                curves.len(),
                 cfg.prediction_s / 60.0
             ),
-            LABELS,
-            &curves,
-            &[Projection::Xy, Projection::Xz],
-            true,
+            (1500, 800),
+            2,
+            &[
+                GridPanel::new("(a) x–y", LABELS[0], LABELS[1], plane(0, 1))
+                    .with_aspect(Aspect::Equal),
+                GridPanel::new("(b) x–z", LABELS[0], LABELS[2], plane(0, 2))
+                    .with_aspect(Aspect::Equal),
+            ],
+            &[],
         )
         .map_err(plot_err("population paths"))?;
     }

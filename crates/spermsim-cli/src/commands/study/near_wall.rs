@@ -334,13 +334,34 @@ fn curves(study: &NearWallResult, points: impl Fn(&NearWallModel) -> Vec<[f64; 3
         .collect()
 }
 
-fn write_figures(dir: &Path, study: &NearWallResult, cfg: &NearWallConfig) -> Result<Vec<String>> {
+/// Columns of a small-multiples figure of `n` panels, and its canvas size.
+fn multiples(n: usize) -> (usize, (u32, u32)) {
+    let cols = (n as f64).sqrt().ceil().max(1.0) as usize;
+    let rows = n.div_ceil(cols);
+    let w = (520 * cols as u32).clamp(1200, 2400);
+    let h = (430 * rows as u32 + 80).clamp(700, 2400);
+    (cols, (w, h))
+}
+
+/// The wall study's figures (numbers and captions in `plot::captions`): height against time
+/// (whole range and the first 10 µm), the first minute, and small multiples — one panel per
+/// model — of the direct window's height and of the paths seen from above.
+pub fn write_figures(
+    dir: &Path,
+    study: &NearWallResult,
+    cfg: &NearWallConfig,
+) -> Result<Vec<String>> {
+    use crate::plot::captions::number;
+    use crate::plot::grid::{panel_grid, Aspect, GridPanel};
     let fdir = dir.join("figures");
     std::fs::create_dir_all(&fdir)?;
     let minutes = cfg.prediction_s / 60.0;
-    let where_ = match study.surface {
-        Surface::Wall => "above a wall".to_string(),
-        Surface::Channel { depth_m } => format!("in a {:.0} µm channel", depth_m * 1e6),
+    let (where_, surface) = match study.surface {
+        Surface::Wall => ("above a wall".to_string(), "the wall"),
+        Surface::Channel { depth_m } => (
+            format!("in a {:.0} µm channel", depth_m * 1e6),
+            "the lower wall",
+        ),
     };
     let height = "head centroid height (µm)";
     let kept = |m: &NearWallModel, until_s: f64, t_scale: f64| -> Vec<(f64, f64)> {
@@ -351,56 +372,155 @@ fn write_figures(dir: &Path, study: &NearWallResult, cfg: &NearWallConfig) -> Re
             .map(|s| (s[0] * t_scale, s[3] * 1e6))
             .collect()
     };
-    plot::line_plot(
+    let legend: Vec<(String, plot::Rgb)> = study
+        .models
+        .iter()
+        .enumerate()
+        .map(|(i, m)| (m.id.clone(), plot::palette_color(i)))
+        .collect();
+    let coloured = |pts: Vec<Vec<(f64, f64)>>| -> Vec<Series2> {
+        pts.into_iter()
+            .enumerate()
+            .map(|(i, p)| {
+                Series2::line("", p).with_style(
+                    plot::Style::line()
+                        .with_color(plot::palette_color(i))
+                        .with_width(2),
+                )
+            })
+            .collect()
+    };
+    let whole: Vec<Vec<(f64, f64)>> = study
+        .models
+        .iter()
+        .map(|m| kept(m, f64::INFINITY, 1.0 / 60.0))
+        .collect();
+    let t_end = whole
+        .iter()
+        .flatten()
+        .map(|p| p.0)
+        .fold(0.0f64, f64::max)
+        .max(1e-6);
+    // The 0–5 µm band, where an accumulating cell stays, as a dark line at 5 µm in panel (b).
+    let mut near = coloured(whole.clone());
+    near.push(
+        Series2::line("", vec![(0.0, 5.0), (t_end, 5.0)])
+            .with_style(plot::Style::line().with_color([0x30, 0x30, 0x30]).with_width(2)),
+    );
+    panel_grid(
         &fdir.join("accumulation"),
-        &format!("Surface accumulation: height {where_}, {minutes:.0} min"),
-        "t (min)",
-        height,
-        &lines(study, |m| kept(m, f64::INFINITY, 1.0 / 60.0)),
+        &format!(
+            "Fig. {}: height of the head above {surface} {where_}, {minutes:.0} min",
+            number("accumulation")
+        ),
+        (1200, 1000),
+        1,
+        &[
+            GridPanel::new("(a) whole range", "t (min)", height, coloured(whole.clone())),
+            GridPanel::new(
+                "(b) the first 10 µm (line: 5 µm above the wall)",
+                "t (min)",
+                height,
+                near,
+            )
+            .with_y_range(0.0, 10.0),
+        ],
+        &legend,
     )
     .map_err(|e| anyhow!("accumulation figure: {e}"))?;
     // The first minute, where a cell either settles at the surface or leaves it.
     let early_s = 60.0_f64.min(cfg.prediction_s);
     plot::line_plot(
         &fdir.join("accumulation_first_minute"),
-        &format!("Surface accumulation: height {where_}, first {early_s:.0} s"),
+        &format!(
+            "Fig. {}: height of the head {where_}, first {early_s:.0} s",
+            number("accumulation_first_minute")
+        ),
         "t (s)",
         height,
         &lines(study, |m| kept(m, early_s, 1.0)),
     )
     .map_err(|e| anyhow!("accumulation figure: {e}"))?;
-    plot::line_plot(
+    let (cols, size) = multiples(study.models.len());
+    let one = |i: usize, pts: Vec<(f64, f64)>| {
+        vec![Series2::line("", pts).with_style(
+            plot::Style::line()
+                .with_color(plot::palette_color(i))
+                .with_width(2),
+        )]
+    };
+    let panels: Vec<GridPanel> = study
+        .models
+        .iter()
+        .enumerate()
+        .map(|(i, m)| {
+            GridPanel::new(
+                format!("({}) {}", letter(i), m.id),
+                "t (s)",
+                height,
+                one(
+                    i,
+                    m.t.iter()
+                        .zip(&m.height_m)
+                        .map(|(t, h)| (*t, h * 1e6))
+                        .collect(),
+                ),
+            )
+        })
+        .collect();
+    panel_grid(
         &fdir.join("window_height"),
-        &format!("Direct window: height {where_}"),
-        "t (s)",
-        height,
-        &lines(study, |m| {
-            m.t.iter()
-                .zip(&m.height_m)
-                .map(|(t, h)| (*t, h * 1e6))
-                .collect()
-        }),
+        &format!(
+            "Fig. {}: height of the head {where_} in the direct window",
+            number("window_height")
+        ),
+        size,
+        cols,
+        &panels,
+        &[],
     )
     .map_err(|e| anyhow!("window figure: {e}"))?;
-    let um = |p: [f64; 3]| p.map(|v| v * 1e6);
-    plot::projections(
-        &fdir.join("paths_from_above"),
-        &format!("Paths seen from above, {minutes:.0} min {where_}"),
-        ["x (µm)", "y (µm)", "z (µm)"],
-        &curves(study, |m| {
-            m.prediction
+    let panels: Vec<GridPanel> = study
+        .models
+        .iter()
+        .enumerate()
+        .map(|(i, m)| {
+            let xy: Vec<(f64, f64)> = m
+                .prediction
                 .samples
                 .iter()
-                .map(|s| um([s[1], s[2], s[3]]))
-                .collect()
-        }),
-        &[Projection::Xy],
-        true,
+                .map(|s| (s[1] * 1e6, s[2] * 1e6))
+                .collect();
+            let mut series = one(i, xy.clone());
+            if let Some(p0) = xy.first() {
+                series.push(
+                    Series2::points("", vec![*p0])
+                        .with_style(plot::Style::points().with_color([0x20, 0x20, 0x20])),
+                );
+            }
+            GridPanel::new(format!("({}) {}", letter(i), m.id), "x (µm)", "y (µm)", series)
+                .with_aspect(Aspect::Equal)
+        })
+        .collect();
+    panel_grid(
+        &fdir.join("paths_from_above"),
+        &format!(
+            "Fig. {}: paths seen from above, {minutes:.0} min {where_}",
+            number("paths_from_above")
+        ),
+        size,
+        cols,
+        &panels,
+        &[],
     )
     .map_err(|e| anyhow!("path figure: {e}"))?;
+    let um = |p: [f64; 3]| p.map(|v| v * 1e6);
     plot::projections(
         &fdir.join("window_from_above"),
-        &format!("Direct window seen from above {where_}"),
+        &format!(
+            "Fig. {}: direct window {where_}, (a) from above, (b) from the side",
+            number("window_from_above")
+        ),
         ["x (µm)", "y (µm)", "z (µm)"],
         &curves(study, |m| {
             m.positions.iter().map(|p| um(p.to_array())).collect()
@@ -419,6 +539,16 @@ fn write_figures(dir: &Path, study: &NearWallResult, cfg: &NearWallConfig) -> Re
     .iter()
     .map(|s| format!("figures/{s}.png"))
     .collect())
+}
+
+/// Panel letter `i` (a, b, …, z, then aa, ab, …).
+fn letter(i: usize) -> String {
+    let a = |k: usize| (b'a' + k as u8) as char;
+    if i < 26 {
+        a(i).to_string()
+    } else {
+        format!("{}{}", a(i / 26 - 1), a(i % 26))
+    }
 }
 
 /// Where a model's 15-minute numbers rest on less than the window check shows: the map
@@ -660,7 +790,11 @@ fn write_report(
     )?;
     writeln!(r, "## Figures\n")?;
     for f in figs {
-        writeln!(r, "![{f}]({f})")?;
+        let stem = Path::new(f).file_stem().and_then(|s| s.to_str()).unwrap_or("");
+        match crate::plot::captions::caption(stem) {
+            Some(c) => writeln!(r, "![Fig. {}]({f})\n\n*Fig. {}.* {}\n", c.number, c.number, c.caption)?,
+            None => writeln!(r, "![{f}]({f})")?,
+        }
     }
     writeln!(
         r,

@@ -796,6 +796,9 @@ pub fn report_markdown(
         let _ = writeln!(s);
     }
 
+    // Every figure's number and caption (plot::captions).
+    s.push_str(&crate::plot::captions::figures_section(figures));
+
     // Media and timings.
     let _ = writeln!(s, "## 8. Videos and ParaView\n");
     if videos.is_empty() {
