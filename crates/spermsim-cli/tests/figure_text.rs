@@ -35,9 +35,9 @@ fn no_text_is_wider_than_its_canvas() {
     // Titles, captions and legends were laid out (the recorder saw them) …
     assert!(texts.len() > 500, "{} texts recorded", texts.len());
     for needle in [
-        "Fig. 6 analog",
-        "Which conclusions survive",
-        "Progress along the normal axis",
+        "Fig. 6: head paths",
+        "Fig. 12: which conclusions survive",
+        "Fig. 10: progress along the normal axis",
     ] {
         assert!(
             texts.iter().any(|t| t.text.starts_with(needle)),

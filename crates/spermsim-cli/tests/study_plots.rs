@@ -321,9 +321,11 @@ fn prediction_error_figure_rejects_bad_input() {
 
 #[test]
 fn decade_labels() {
-    assert_eq!(decade_label(-3), "0.001");
-    assert_eq!(decade_label(0), "1");
-    assert_eq!(decade_label(4), "10000");
+    // One notation on every axis: never "0.001" beside "10⁻⁴".
+    assert_eq!(decade_label(-3), "10⁻³");
+    assert_eq!(decade_label(-4), "10⁻⁴");
+    assert_eq!(decade_label(0), "10⁰");
+    assert_eq!(decade_label(4), "10⁴");
     assert_eq!(decade_label(5), "10⁵");
     assert_eq!(decade_label(-12), "10⁻¹²");
 }
@@ -780,4 +782,194 @@ fn kinetics_figure_one_model_and_ten_panels() {
         1000,
         &["(i) signed", "(j) grouped", "power (W)"],
     );
+}
+
+/// Every PNG directly in `dir` (figure stems, sorted).
+fn png_stems(dir: &Path) -> Vec<String> {
+    let mut v: Vec<String> = std::fs::read_dir(dir)
+        .unwrap()
+        .filter_map(|e| {
+            let p = e.unwrap().path();
+            (p.extension()? == "png").then(|| p.file_stem().unwrap().to_string_lossy().into_owned())
+        })
+        .collect();
+    v.sort();
+    v
+}
+
+/// Whether an axis title names its unit: `quantity (unit)`, or is the categorical model axis.
+fn has_unit(label: &str) -> bool {
+    label == "<categories>"
+        || label == "cell model"
+        || (label.ends_with(')') && label.contains(" (") && {
+            let inner = &label[label.rfind(" (").unwrap() + 2..label.len() - 1];
+            !inner.trim().is_empty()
+        })
+}
+
+#[derive(clap::Parser)]
+struct StudyCli {
+    #[command(flatten)]
+    args: spermsim_cli::commands::study::Args,
+}
+
+/// Renders every figure of a small study, a wall run, a small sweep and the wall study in one
+/// recording, and checks that no text leaves its canvas, that every axis title names a unit,
+/// that every figure has a number and caption in `plot::captions` which its title starts with,
+/// and that the two study reports print each caption.
+#[test]
+fn every_figure_is_numbered_captioned_unclipped_and_has_units() {
+    use clap::Parser;
+    use spermsim_cli::plot::captions::{caption, CAPTIONS};
+    let root = out_dir().join("all-figures");
+    let _ = std::fs::remove_dir_all(&root);
+    std::fs::create_dir_all(&root).unwrap();
+    let (study_dir, wall_dir, run_dir, sweep_dir) = (
+        root.join("study"),
+        root.join("wall"),
+        root.join("run"),
+        root.join("sweep"),
+    );
+    // The sweep's points run in the binary (its own process); its map is redrawn in the
+    // recording by `collect` below.
+    let sweep_toml = root.join("sweep.toml");
+    std::fs::write(
+        &sweep_toml,
+        "keep = \"summary\"\n[base.cell]\npreset = \"A\"\n[base.hydro]\nmethod = \"rft\"\n\
+         [base.run]\nduration_s = 0.3\n[base.output]\nfigures = false\ngif = false\n\
+         [design]\nkind = \"grid\"\nseed = 1\nseeds = \"common\"\n\
+         [[axis]]\nkey = \"cell.head_scale\"\nvalues = [0.8, 1.0]\n\
+         [[axis]]\nkey = \"cell.tail_scale\"\nvalues = [0.8, 1.0]\n\
+         [reach]\ndistance_um = 50.0\nwindow_s = 20.0\ncells = 10\n",
+    )
+    .unwrap();
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_spermsim"))
+        .arg("sweep")
+        .arg(&sweep_toml)
+        .arg("--out")
+        .arg(&sweep_dir)
+        .arg("--quiet")
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let run_toml = root.join("wall-run.toml");
+    std::fs::write(
+        &run_toml,
+        "[cell]\npreset = \"A\"\n[hydro]\nmethod = \"stokeslet\"\n[boundary]\nkind = \"wall\"\n\
+         wall_z_um = -2.0\n[run]\nduration_s = 0.03\nsteps_per_period = 40\n\
+         initial_position_um = [5.0, -3.0, 6.0]\n[output]\ngif = false\n",
+    )
+    .unwrap();
+    let study = |extra: &[&str], out: &Path| {
+        let mut argv: Vec<String> = vec!["study".into(), "--quiet".into(), "--out".into()];
+        argv.push(out.display().to_string());
+        argv.extend(extra.iter().map(|s| s.to_string()));
+        StudyCli::try_parse_from(argv).unwrap().args
+    };
+    let free = study(
+        &[
+            "--cells", "A,O", "--duration-s", "1", "--predict-minutes", "1",
+            "--population", "6", "--direct", "quick", "--direct-horizon-s", "1",
+            "--sensitivity", "cheap", "--seeds", "2", "--no-videos",
+        ],
+        &study_dir,
+    );
+    let wall = study(
+        &[
+            "--boundary", "wall", "--cells", "A", "--wall-window-s", "0.1",
+            "--predict-minutes", "0.5",
+        ],
+        &wall_dir,
+    );
+    let run = spermsim_cli::commands::run::Args::try_parse_from([
+        "run".to_string(),
+        run_toml.display().to_string(),
+        "--out".into(),
+        run_dir.display().to_string(),
+        "--quiet".into(),
+    ])
+    .unwrap();
+    let (r, texts, axes) = spermsim_cli::plot::record_layout(|| {
+        spermsim_cli::commands::study::run(&free)?;
+        spermsim_cli::commands::study::run(&wall)?;
+        spermsim_cli::commands::run::run(&run)?;
+        spermsim_cli::commands::sweep::collect::collect(&sweep_dir)?;
+        anyhow::Ok(())
+    });
+    r.unwrap();
+
+    // Which figures exist: each must have an entry, and its title must start with the number.
+    let sets = [
+        (study_dir.join("figures"), Some(study_dir.join("report.md"))),
+        (wall_dir.join("figures"), Some(wall_dir.join("report.md"))),
+        (run_dir.clone(), None),
+        (sweep_dir.clone(), None),
+    ];
+    let mut seen = Vec::new();
+    for (dir, report) in &sets {
+        let stems = png_stems(dir);
+        assert!(!stems.is_empty(), "no figure in {}", dir.display());
+        let report = report.as_ref().map(|r| std::fs::read_to_string(r).unwrap());
+        for stem in stems {
+            let c = caption(&stem).unwrap_or_else(|| panic!("{stem}: no entry in plot::captions"));
+            let svg = std::fs::read_to_string(dir.join(format!("{stem}.svg"))).unwrap();
+            let title = format!("Fig. {}: ", c.number);
+            assert!(
+                svg_texts(&svg).iter().any(|t| t.starts_with(&title)),
+                "{stem}: no title starting with `{title}`"
+            );
+            if let Some(md) = &report {
+                assert!(
+                    md.contains(&format!("Fig. {}", c.number)) && md.contains(c.caption),
+                    "{stem}: the report lacks its caption"
+                );
+            }
+            seen.push(stem);
+        }
+    }
+    // Every expected figure was drawn, and every caption belongs to a figure that was.
+    for stem in [
+        "fig4_clamped_beat", "fig5_normal_swimming", "fig5_normal_head_path", "fig6_paths",
+        "fig7_kinetics", "fig8_15min_paths", "fig8_polynomial_paths", "prediction_error",
+        "population_progress", "population_paths_normal", "sensitivity", "accumulation",
+        "window_height", "paths_from_above", "window_from_above", "head_path", "height",
+        "pitch", "path_from_above", "map",
+    ] {
+        assert!(seen.iter().any(|s| s == stem), "{stem} was not drawn: {seen:?}");
+    }
+    for c in CAPTIONS {
+        assert!(seen.iter().any(|s| s == c.stem), "caption of an undrawn figure {}", c.stem);
+        assert!(!c.caption.is_empty() && c.caption.ends_with('.'), "{}", c.stem);
+        let first = c.caption.chars().next().unwrap();
+        assert!(first.is_uppercase(), "{}: caption in sentence case", c.stem);
+    }
+
+    // No text leaves its canvas.
+    assert!(texts.len() > 1000, "{} texts recorded", texts.len());
+    let off: Vec<String> = texts
+        .iter()
+        .filter(|t| !t.fits())
+        .map(|t| format!("{:?} at {:?} on {:?}", t.text, t.bounds, t.canvas))
+        .collect();
+    assert!(off.is_empty(), "{} texts off the canvas:\n{}", off.len(), off.join("\n"));
+    // Every axis names its quantity and unit.
+    assert!(axes.len() > 60, "{} panels recorded", axes.len());
+    let bad: Vec<String> = axes
+        .iter()
+        .flat_map(|a| [&a.x, &a.y])
+        .filter(|l| !has_unit(l))
+        .map(|l| format!("{l:?}"))
+        .collect();
+    assert!(bad.is_empty(), "axis titles without a unit: {}", bad.join(", "));
+}
+
+#[test]
+fn axis_unit_rule() {
+    assert!(has_unit("x (µm)"));
+    assert!(has_unit("error / distance travelled (fraction)"));
+    assert!(has_unit("cell model"));
+    assert!(!has_unit("progress"));
+    assert!(!has_unit("µm"));
+    assert!(!has_unit("x ()"));
+    assert!(!has_unit(""));
 }

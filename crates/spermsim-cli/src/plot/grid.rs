@@ -176,10 +176,98 @@ impl Scene for Grid {
                 st.pos(Pos::new(HPos::Center, VPos::Top)),
             ))
             .map_err(re)?;
-            panels::draw_panel2(&area, &panel.x_label, &panel.y_label, xr, yr, lines)?;
+            // Plotters clamps points outside the axes onto the frame, which would draw false
+            // lines along it; clip each polyline to the visible rectangle instead.
+            let clipped: Vec<Line2> = lines
+                .iter()
+                .flat_map(|l| {
+                    if l.mark == super::Mark::Points {
+                        let pts = l
+                            .pts
+                            .iter()
+                            .copied()
+                            .filter(|p| inside(*p, xr, yr))
+                            .collect();
+                        return vec![Line2 { pts, ..l.clone() }];
+                    }
+                    clip_polyline(&l.pts, xr, yr)
+                        .into_iter()
+                        .map(|pts| Line2 { pts, ..l.clone() })
+                        .collect()
+                })
+                .collect();
+            panels::draw_panel2(&area, &panel.x_label, &panel.y_label, xr, yr, &clipped)?;
         }
         Ok(())
     }
+}
+
+fn inside(p: (f64, f64), xr: (f64, f64), yr: (f64, f64)) -> bool {
+    p.0 >= xr.0 && p.0 <= xr.1 && p.1 >= yr.0 && p.1 <= yr.1
+}
+
+/// The parts of the polyline `pts` inside the rectangle `xr` × `yr`, each segment cut at the
+/// rectangle's edges (Liang–Barsky); a polyline wholly inside comes back unchanged.
+pub fn clip_polyline(
+    pts: &[(f64, f64)],
+    xr: (f64, f64),
+    yr: (f64, f64),
+) -> Vec<Vec<(f64, f64)>> {
+    if pts.iter().all(|p| inside(*p, xr, yr)) {
+        return vec![pts.to_vec()];
+    }
+    let mut out: Vec<Vec<(f64, f64)>> = Vec::new();
+    let mut cur: Vec<(f64, f64)> = Vec::new();
+    for w in pts.windows(2) {
+        let (a, b) = (w[0], w[1]);
+        let (dx, dy) = (b.0 - a.0, b.1 - a.1);
+        let (mut t0, mut t1) = (0.0f64, 1.0f64);
+        let mut visible = true;
+        for (p, q) in [
+            (-dx, a.0 - xr.0),
+            (dx, xr.1 - a.0),
+            (-dy, a.1 - yr.0),
+            (dy, yr.1 - a.1),
+        ] {
+            if p == 0.0 {
+                if q < 0.0 {
+                    visible = false;
+                    break;
+                }
+            } else {
+                let r = q / p;
+                if p < 0.0 {
+                    t0 = t0.max(r);
+                } else {
+                    t1 = t1.min(r);
+                }
+            }
+        }
+        if !visible || t0 > t1 {
+            if cur.len() > 1 {
+                out.push(std::mem::take(&mut cur));
+            }
+            cur.clear();
+            continue;
+        }
+        let p0 = (a.0 + t0 * dx, a.1 + t0 * dy);
+        let p1 = (a.0 + t1 * dx, a.1 + t1 * dy);
+        if cur.last() != Some(&p0) {
+            if cur.len() > 1 {
+                out.push(std::mem::take(&mut cur));
+            }
+            cur.clear();
+            cur.push(p0);
+        }
+        cur.push(p1);
+        if t1 < 1.0 {
+            out.push(std::mem::take(&mut cur));
+        }
+    }
+    if cur.len() > 1 {
+        out.push(cur);
+    }
+    out
 }
 
 /// `v` rounded to two significant figures, as an integer when ≥ 10.

@@ -32,6 +32,10 @@ pub struct HeatPanel {
     pub values: Vec<Option<f64>>,
     /// Colour range; `None`: the finite values' minimum and maximum.
     pub range: Option<(f64, f64)>,
+    /// Cells whose value is uncertain enough to span a colour class (e.g. a fraction whose
+    /// 95 % Wilson interval is wider than 0.2), `uncertain[iy · nx + ix]`; they are hatched.
+    /// Empty: none.
+    pub uncertain: Vec<bool>,
 }
 
 /// A labelled point drawn over every panel.
@@ -162,16 +166,39 @@ impl HeatMaps {
             for ix in 0..nx {
                 let (x, y) = (ix as f64, iy as f64);
                 let rect = [(x - 0.5, y - 0.5), (x + 0.5, y + 0.5)];
+                // A thin white gap around every cell: the axes are categories, not a continuum.
+                let inner = [(x - 0.47, y - 0.47), (x + 0.47, y + 0.47)];
                 match p.values[iy * nx + ix] {
                     Some(v) if v.is_finite() => {
-                        let c = sequential((v - lo) / span);
+                        let t = (v - lo) / span;
+                        let c = sequential(t);
                         chart
-                            .draw_series(std::iter::once(Rectangle::new(rect, rgb(c).filled())))
+                            .draw_series(std::iter::once(Rectangle::new(inner, rgb(c).filled())))
                             .map_err(re)?;
+                        if p.uncertain.get(iy * nx + ix).copied().unwrap_or(false) {
+                            // Diagonal hatching in a colour that contrasts with the cell.
+                            let ink = if t > 0.6 { TEXT } else { WHITE };
+                            let h: f64 = 0.47;
+                            let lines: Vec<PathElement<(f64, f64)>> = [-1.2f64, -0.6, 0.0, 0.6, 1.2]
+                                .iter()
+                                .map(|f| {
+                                    // The segment of v = u + c inside the cell's square.
+                                    let c = f * h;
+                                    let u0 = (-h).max(-h - c);
+                                    let u1 = h.min(h - c);
+                                    PathElement::new(
+                                        vec![(x + u0, y + u0 + c), (x + u1, y + u1 + c)],
+                                        ink.stroke_width(2),
+                                    )
+                                })
+                                .collect();
+                            chart.draw_series(lines).map_err(re)?;
+                        }
                     }
                     _ => {
+                        let _ = rect;
                         chart
-                            .draw_series(std::iter::once(Rectangle::new(rect, missing.filled())))
+                            .draw_series(std::iter::once(Rectangle::new(inner, missing.filled())))
                             .map_err(re)?;
                         let s = AXIS.stroke_width(1);
                         chart

@@ -410,15 +410,20 @@ pub fn write_figures(
     panel_grid(
         &fdir.join("accumulation"),
         &format!(
-            "Fig. {}: height of the head above {surface} {where_}, {minutes:.0} min",
-            number("accumulation")
+            "Fig. {}: height of the head {where_}{}, {minutes:.0} min",
+            number("accumulation"),
+            if surface == "the wall" {
+                String::new()
+            } else {
+                format!(" (above {surface})")
+            }
         ),
         (1200, 1000),
         1,
         &[
             GridPanel::new("(a) whole range", "t (min)", height, coloured(whole.clone())),
             GridPanel::new(
-                "(b) the first 10 µm (line: 5 µm above the wall)",
+                format!("(b) the first 10 µm (line: 5 µm above {surface})"),
                 "t (min)",
                 height,
                 near,

@@ -448,6 +448,7 @@ fn map_figure(dir: &Path, m: &Manifest, results: &[Option<PointResult>]) -> Resu
             unit: "µm/s".into(),
             values: pick(&["screw", "progression_speed_m_s"], 1e6),
             range: None,
+            uncertain: Vec::new(),
         },
         HeatPanel {
             title: format!(
@@ -463,6 +464,13 @@ fn map_figure(dir: &Path, m: &Manifest, results: &[Option<PointResult>]) -> Resu
             unit: "fraction".into(),
             values: pick(&["reach", "fraction"], 1.0),
             range: Some((0.0, 1.0)),
+            // Hatched where the 95 % Wilson interval of the fraction (reach.fraction_ci95_*)
+            // is wider than 0.2, i.e. spans about two of the colour bar's five classes.
+            uncertain: pick(&["reach", "fraction_ci95_low"], 1.0)
+                .iter()
+                .zip(pick(&["reach", "fraction_ci95_high"], 1.0))
+                .map(|(lo, hi)| matches!((lo, hi), (Some(a), Some(b)) if b - a > UNCERTAIN_WIDTH))
+                .collect(),
         },
     ];
     let morpho = |a: &str, b: &str| m.axes[0] == a && m.axes[1] == b;
@@ -482,18 +490,66 @@ fn map_figure(dir: &Path, m: &Manifest, results: &[Option<PointResult>]) -> Resu
     let failed = results
         .iter()
         .any(|r| r.as_ref().is_none_or(|r| r.status != Status::Done));
+    let (x_label, y_label) = (axis_title(&m.axes[0]), axis_title(&m.axes[1]));
     let title = format!(
-        "{} × {}{}",
-        m.axes[0],
-        m.axes[1],
+        "Fig. {}: {} against {}{}",
+        crate::plot::captions::number("map"),
+        y_label.split(" (").next().unwrap_or(&y_label),
+        x_label.split(" (").next().unwrap_or(&x_label),
         if failed { " (grey: no result)" } else { "" }
     );
+    let hatched = panels.iter().any(|p| p.uncertain.iter().any(|u| *u));
+    let note: Option<String> = match (note, hatched) {
+        (Some(n), true) => Some(format!("{n}   hatched: 95 % interval wider than {UNCERTAIN_WIDTH}")),
+        (None, true) => Some(format!("hatched: the fraction's 95 % interval is wider than {UNCERTAIN_WIDTH}")),
+        (n, false) => n.map(str::to_string),
+    };
     let stem = dir.join("map");
     heat_maps(
-        &stem, &title, &m.axes[0], &m.axes[1], &xs, &ys, &panels, &markers, note,
+        &stem, &title, &x_label, &y_label, &xs, &ys, &panels, &markers, note.as_deref(),
     )
     .map_err(|e| anyhow!("map figure: {e}"))
     .with_context(|| format!("in {}", dir.display()))
+}
+
+/// Hatch a fraction cell of the map whose 95 % Wilson interval is wider than this.
+const UNCERTAIN_WIDTH: f64 = 0.2;
+
+/// A readable axis title for a swept config key, with its unit and a note that the grid's
+/// values are categories (equally spaced cells): `cell.head_scale` → "head scale (× base
+/// cell, categorical)", `fluid.viscosity_pa_s` → "viscosity (Pa·s, categorical)".
+pub fn axis_title(key: &str) -> String {
+    let last = key.rsplit('.').next().unwrap_or(key);
+    let named = match key {
+        "cell.head_scale" => Some(("head scale", "× base cell")),
+        "cell.tail_scale" => Some(("tail length scale", "× base cell")),
+        _ => None,
+    };
+    let (name, unit) = match named {
+        Some((n, u)) => (n.to_string(), u.to_string()),
+        None => {
+            const UNITS: [(&str, &str); 10] = [
+                ("_mpa_s", "mPa·s"),
+                ("_pa_s", "Pa·s"),
+                ("_um_s", "µm/s"),
+                ("_m_s", "m/s"),
+                ("_um", "µm"),
+                ("_hz", "Hz"),
+                ("_deg", "°"),
+                ("_c", "°C"),
+                ("_s", "s"),
+                ("_scale", "× reference"),
+            ];
+            match UNITS.iter().find(|(suffix, _)| last.ends_with(suffix)) {
+                Some((suffix, unit)) => (
+                    last[..last.len() - suffix.len()].replace('_', " "),
+                    unit.to_string(),
+                ),
+                None => (last.replace('_', " "), key.to_string()),
+            }
+        }
+    };
+    format!("{name} ({unit}, categorical)")
 }
 
 fn duration_text(s: f64) -> String {
