@@ -565,3 +565,76 @@ fn degenerate_but_finite_input_still_plots() {
     let svg_len = std::fs::metadata(&files[1]).unwrap().len();
     assert!(svg_len < 2_000_000, "SVG of {svg_len} bytes");
 }
+
+#[test]
+fn grid_clips_polylines_at_the_frame_and_states_stretch() {
+    use spermsim_cli::plot::grid::{clip_polyline, stretch};
+    // Wholly inside: unchanged.
+    let inside = vec![(0.1, 0.1), (0.5, 0.9)];
+    assert_eq!(
+        clip_polyline(&inside, (0.0, 1.0), (0.0, 1.0)),
+        vec![inside.clone()]
+    );
+    // Out through the top and back in: two parts, cut exactly at y = 1.
+    let pts = [(0.0, 0.5), (1.0, 1.5), (2.0, 0.5)];
+    let parts = clip_polyline(&pts, (0.0, 2.0), (0.0, 1.0));
+    assert_eq!(parts.len(), 2, "{parts:?}");
+    let close =
+        |a: (f64, f64), b: (f64, f64)| (a.0 - b.0).abs() < 1e-12 && (a.1 - b.1).abs() < 1e-12;
+    assert!(close(parts[0][0], (0.0, 0.5)) && close(parts[0][1], (0.5, 1.0)));
+    assert!(close(parts[1][0], (1.5, 1.0)) && close(parts[1][1], (2.0, 0.5)));
+    // Wholly outside: nothing (and never a line along the frame).
+    assert!(clip_polyline(&[(0.0, 2.0), (1.0, 3.0)], (0.0, 1.0), (0.0, 1.0)).is_empty());
+    // 30 mm by 0.3 mm on a 3:1 panel: one mm is 33⅓ times longer vertically.
+    assert!((stretch((0.0, 30.0), (0.0, 0.3), 900.0, 300.0) - 100.0 / 3.0).abs() < 1e-9);
+    assert_eq!(stretch((0.0, 1.0), (0.0, 1.0), 500.0, 500.0), 1.0);
+}
+
+#[test]
+fn grid_panels_write_png_and_svg_with_stated_stretch() {
+    use spermsim_cli::plot::grid::{panel_grid, Aspect, GridPanel};
+    use spermsim_cli::plot::Series2;
+    let dir = std::env::temp_dir().join(format!("spermsim-grid-{}", std::process::id()));
+    let long: Vec<(f64, f64)> = (0..=100)
+        .map(|i| (i as f64, 0.01 * (i as f64).sin()))
+        .collect();
+    let files = panel_grid(
+        &dir.join("grid"),
+        "Fig. 1: a grid",
+        (1200, 900),
+        2,
+        &[
+            GridPanel::new(
+                "(a) stretched",
+                "x (mm)",
+                "y (mm)",
+                vec![Series2::line("", long.clone())],
+            )
+            .with_aspect(Aspect::FitStated),
+            GridPanel::new(
+                "(b) equal",
+                "x (mm)",
+                "y (mm)",
+                vec![Series2::line("", long)],
+            )
+            .with_aspect(Aspect::Equal),
+        ],
+        &[("a path".to_string(), [0, 0, 0])],
+    )
+    .unwrap();
+    assert_eq!(files.len(), 2);
+    let svg = std::fs::read_to_string(&files[1]).unwrap();
+    let lines: Vec<&str> = svg.lines().map(str::trim).collect();
+    assert!(
+        lines
+            .iter()
+            .any(|l| l.starts_with("(a) stretched, vertical scale ×")),
+        "stretch not stated"
+    );
+    assert!(
+        lines.contains(&"(b) equal"),
+        "an equal-aspect panel states no stretch"
+    );
+    assert!(panel_grid(&dir.join("none"), "t", (400, 300), 1, &[], &[]).is_err());
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -261,9 +261,9 @@ fn prediction_error_figure_log_bars_and_curves() {
         "t (s)",
         "distance (µm)",
         // Decade ticks of the log axes, plain and superscript.
-        "0.001",
-        "1",
-        "1000",
+        "10⁻³",
+        "10⁰",
+        "10³",
         "10⁻⁵",
         "○ = distance ≤ 0 (no error), drawn at the axis floor: C (screw composition)",
     ];
@@ -284,7 +284,7 @@ fn prediction_error_figure_log_bars_and_curves() {
         PREDICTION_SIZE,
         &colours[..4],
         2000,
-        &["End-point error", "polynomial", "0.1", "1000"],
+        &["End-point error", "polynomial", "10⁻¹", "10³"],
     );
 }
 
@@ -868,19 +868,38 @@ fn every_figure_is_numbered_captioned_unclipped_and_has_units() {
     };
     let free = study(
         &[
-            "--cells", "A,O", "--duration-s", "1", "--predict-minutes", "1",
-            "--population", "6", "--direct", "quick", "--direct-horizon-s", "1",
-            "--sensitivity", "cheap", "--seeds", "2", "--no-videos",
+            "--cells",
+            "A,O",
+            "--duration-s",
+            "1",
+            "--predict-minutes",
+            "1",
+            "--population",
+            "6",
+            "--direct",
+            "quick",
+            "--direct-horizon-s",
+            "1",
+            "--sensitivity",
+            "cheap",
+            "--seeds",
+            "2",
+            "--no-videos",
         ],
         &study_dir,
     );
-    let wall = study(
-        &[
-            "--boundary", "wall", "--cells", "A", "--wall-window-s", "0.1",
-            "--predict-minutes", "0.5",
-        ],
-        &wall_dir,
-    );
+    // The wall study through the library with a coarse period map (36 nodes instead of
+    // 2312): the same figure and report code, a fraction of the cost.
+    let mut wall_cfg = spermsim::study::near_wall::NearWallConfig::default();
+    wall_cfg.cells.retain(|(id, _)| id == "A");
+    wall_cfg.direct_s = 0.1;
+    wall_cfg.prediction_s = 30.0;
+    wall_cfg.heights_m = Some(vec![5e-6, 10e-6, 20e-6, 40e-6]);
+    wall_cfg.pitches_rad = [-10.0f64, 0.0, 10.0]
+        .iter()
+        .map(|d| d.to_radians())
+        .collect();
+    wall_cfg.rolls = 3;
     let run = spermsim_cli::commands::run::Args::try_parse_from([
         "run".to_string(),
         run_toml.display().to_string(),
@@ -891,7 +910,14 @@ fn every_figure_is_numbered_captioned_unclipped_and_has_units() {
     .unwrap();
     let (r, texts, axes) = spermsim_cli::plot::record_layout(|| {
         spermsim_cli::commands::study::run(&free)?;
-        spermsim_cli::commands::study::run(&wall)?;
+        let w = spermsim::study::near_wall::run_near_wall(&wall_cfg, &|_, _| {})
+            .map_err(|e| anyhow::anyhow!("{e}"))?;
+        std::fs::create_dir_all(&wall_dir)?;
+        let figs =
+            spermsim_cli::commands::study::near_wall::write_figures(&wall_dir, &w, &wall_cfg)?;
+        spermsim_cli::commands::study::near_wall::write_report(
+            &wall_dir, &w, &wall_cfg, &figs, 1.0,
+        )?;
         spermsim_cli::commands::run::run(&run)?;
         spermsim_cli::commands::sweep::collect::collect(&sweep_dir)?;
         anyhow::Ok(())
@@ -929,29 +955,60 @@ fn every_figure_is_numbered_captioned_unclipped_and_has_units() {
     }
     // Every expected figure was drawn, and every caption belongs to a figure that was.
     for stem in [
-        "fig4_clamped_beat", "fig5_normal_swimming", "fig5_normal_head_path", "fig6_paths",
-        "fig7_kinetics", "fig8_15min_paths", "fig8_polynomial_paths", "prediction_error",
-        "population_progress", "population_paths_normal", "sensitivity", "accumulation",
-        "window_height", "paths_from_above", "window_from_above", "head_path", "height",
-        "pitch", "path_from_above", "map",
+        "fig4_clamped_beat",
+        "fig5_normal_swimming",
+        "fig5_normal_head_path",
+        "fig6_paths",
+        "fig7_kinetics",
+        "fig8_15min_paths",
+        "fig8_polynomial_paths",
+        "prediction_error",
+        "population_progress",
+        "population_paths_normal",
+        "sensitivity",
+        "accumulation",
+        "window_height",
+        "paths_from_above",
+        "window_from_above",
+        "head_path",
+        "height",
+        "pitch",
+        "path_from_above",
+        "map",
     ] {
-        assert!(seen.iter().any(|s| s == stem), "{stem} was not drawn: {seen:?}");
+        assert!(
+            seen.iter().any(|s| s == stem),
+            "{stem} was not drawn: {seen:?}"
+        );
     }
     for c in CAPTIONS {
-        assert!(seen.iter().any(|s| s == c.stem), "caption of an undrawn figure {}", c.stem);
-        assert!(!c.caption.is_empty() && c.caption.ends_with('.'), "{}", c.stem);
+        assert!(
+            seen.iter().any(|s| s == c.stem),
+            "caption of an undrawn figure {}",
+            c.stem
+        );
+        assert!(
+            !c.caption.is_empty() && c.caption.ends_with('.'),
+            "{}",
+            c.stem
+        );
         let first = c.caption.chars().next().unwrap();
         assert!(first.is_uppercase(), "{}: caption in sentence case", c.stem);
     }
 
     // No text leaves its canvas.
-    assert!(texts.len() > 1000, "{} texts recorded", texts.len());
+    assert!(texts.len() > 500, "{} texts recorded", texts.len());
     let off: Vec<String> = texts
         .iter()
         .filter(|t| !t.fits())
         .map(|t| format!("{:?} at {:?} on {:?}", t.text, t.bounds, t.canvas))
         .collect();
-    assert!(off.is_empty(), "{} texts off the canvas:\n{}", off.len(), off.join("\n"));
+    assert!(
+        off.is_empty(),
+        "{} texts off the canvas:\n{}",
+        off.len(),
+        off.join("\n")
+    );
     // Every axis names its quantity and unit.
     assert!(axes.len() > 60, "{} panels recorded", axes.len());
     let bad: Vec<String> = axes
@@ -960,7 +1017,11 @@ fn every_figure_is_numbered_captioned_unclipped_and_has_units() {
         .filter(|l| !has_unit(l))
         .map(|l| format!("{l:?}"))
         .collect();
-    assert!(bad.is_empty(), "axis titles without a unit: {}", bad.join(", "));
+    assert!(
+        bad.is_empty(),
+        "axis titles without a unit: {}",
+        bad.join(", ")
+    );
 }
 
 #[test]

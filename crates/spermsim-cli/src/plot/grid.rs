@@ -134,12 +134,10 @@ impl Scene for Grid {
         let cap_h = (CAPTION_PX * 1.45) as u32;
         for ((panel, lines), cell) in self.panels.iter().zip(&cells) {
             let area = cell.margin(cap_h, 0, 0, 0);
-            let mut xr = panel
-                .x_range
-                .unwrap_or_else(|| {
-                    let r = data_range(lines, 0);
-                    panels::pad_range(r.0, r.1, 0.03)
-                });
+            let mut xr = panel.x_range.unwrap_or_else(|| {
+                let r = data_range(lines, 0);
+                panels::pad_range(r.0, r.1, 0.03)
+            });
             let mut yr = panel.y_range.unwrap_or_else(|| {
                 let r = data_range(lines, 1);
                 panels::pad_range(r.0, r.1, 0.05)
@@ -208,11 +206,7 @@ fn inside(p: (f64, f64), xr: (f64, f64), yr: (f64, f64)) -> bool {
 
 /// The parts of the polyline `pts` inside the rectangle `xr` × `yr`, each segment cut at the
 /// rectangle's edges (Liang–Barsky); a polyline wholly inside comes back unchanged.
-pub fn clip_polyline(
-    pts: &[(f64, f64)],
-    xr: (f64, f64),
-    yr: (f64, f64),
-) -> Vec<Vec<(f64, f64)>> {
+pub fn clip_polyline(pts: &[(f64, f64)], xr: (f64, f64), yr: (f64, f64)) -> Vec<Vec<(f64, f64)>> {
     if pts.iter().all(|p| inside(*p, xr, yr)) {
         return vec![pts.to_vec()];
     }

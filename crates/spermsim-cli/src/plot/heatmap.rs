@@ -179,19 +179,20 @@ impl HeatMaps {
                             // Diagonal hatching in a colour that contrasts with the cell.
                             let ink = if t > 0.6 { TEXT } else { WHITE };
                             let h: f64 = 0.47;
-                            let lines: Vec<PathElement<(f64, f64)>> = [-1.2f64, -0.6, 0.0, 0.6, 1.2]
-                                .iter()
-                                .map(|f| {
-                                    // The segment of v = u + c inside the cell's square.
-                                    let c = f * h;
-                                    let u0 = (-h).max(-h - c);
-                                    let u1 = h.min(h - c);
-                                    PathElement::new(
-                                        vec![(x + u0, y + u0 + c), (x + u1, y + u1 + c)],
-                                        ink.stroke_width(2),
-                                    )
-                                })
-                                .collect();
+                            let lines: Vec<PathElement<(f64, f64)>> =
+                                [-1.2f64, -0.6, 0.0, 0.6, 1.2]
+                                    .iter()
+                                    .map(|f| {
+                                        // The segment of v = u + c inside the cell's square.
+                                        let c = f * h;
+                                        let u0 = (-h).max(-h - c);
+                                        let u1 = h.min(h - c);
+                                        PathElement::new(
+                                            vec![(x + u0, y + u0 + c), (x + u1, y + u1 + c)],
+                                            ink.stroke_width(2),
+                                        )
+                                    })
+                                    .collect();
                             chart.draw_series(lines).map_err(re)?;
                         }
                     }

@@ -4,12 +4,12 @@
 //! of the swimming normal cell with its surface mesh.
 
 use crate::export::pvd::write_pvd_series;
+use crate::plot::captions::number;
+use crate::plot::grid::{panel_grid, Aspect, GridPanel};
 use crate::plot::study::{
     self as study_plot, BarPanel, ErrorCurve, ModelStyle, OffsetPanel, OffsetPath,
     PredictionLabels, Survival, TileLines,
 };
-use crate::plot::captions::number;
-use crate::plot::grid::{panel_grid, Aspect, GridPanel};
 use crate::plot::{self, palette_color, sequential, Curve3, PlaneScale, Projection, Series2};
 use anyhow::{anyhow, Result};
 use glam::DVec3;
@@ -140,7 +140,10 @@ pub fn write_figures(
     let path_end = ((3.0 * turn / tr.step_s).round() as usize).clamp(last, n - 1);
     let mut curves = vec![Curve3::new(
         "head centroid path (3 turns)",
-        tr.poses[..=path_end].iter().map(|p| um(p.position)).collect(),
+        tr.poses[..=path_end]
+            .iter()
+            .map(|p| um(p.position))
+            .collect(),
     )
     .with_color([0x20, 0x20, 0x20])
     .with_width(3)];
@@ -250,8 +253,13 @@ fn write_head_path_figure(stem: &Path, normal: &ModelResult) -> Result<()> {
     let beats = (3 * tr.steps_per_period.max(1)).min(tr.poses.len() - 1);
     let few: Vec<[f64; 3]> = tr.poses[..=beats].iter().map(|p| um(p.position)).collect();
     let plane = |pts: &[[f64; 3]], a: usize, b: usize| {
-        vec![Series2::line("", pts.iter().map(|p| (p[a], p[b])).collect())
-            .with_style(plot::Style::line().with_color(palette_color(0)).with_width(2))]
+        vec![
+            Series2::line("", pts.iter().map(|p| (p[a], p[b])).collect()).with_style(
+                plot::Style::line()
+                    .with_color(palette_color(0))
+                    .with_width(2),
+            ),
+        ]
     };
     // The whole run: the raw path in grey (a band at this scale) under its average over each
     // beat period, which shows the drift the band hides.
@@ -264,8 +272,11 @@ fn write_head_path_figure(stem: &Path, normal: &ModelResult) -> Result<()> {
                     .with_color(study_plot::RAW_PATH_GREY)
                     .with_width(1),
             ),
-            Series2::line("", avg.iter().step_by(4).map(|p| (p[a], p[b])).collect())
-                .with_style(plot::Style::line().with_color(palette_color(0)).with_width(3)),
+            Series2::line("", avg.iter().step_by(4).map(|p| (p[a], p[b])).collect()).with_style(
+                plot::Style::line()
+                    .with_color(palette_color(0))
+                    .with_width(3),
+            ),
         ]
     };
     let t_few = tr.t[beats];
@@ -281,10 +292,20 @@ fn write_head_path_figure(stem: &Path, normal: &ModelResult) -> Result<()> {
         plot::FIGURE_SIZE,
         2,
         &[
-            GridPanel::new("(a) x–y, whole run", LABELS[0], LABELS[1], whole_plane(0, 1))
-                .with_aspect(Aspect::FitStated),
-            GridPanel::new("(b) x–z, whole run", LABELS[0], LABELS[2], whole_plane(0, 2))
-                .with_aspect(Aspect::FitStated),
+            GridPanel::new(
+                "(a) x–y, whole run",
+                LABELS[0],
+                LABELS[1],
+                whole_plane(0, 1),
+            )
+            .with_aspect(Aspect::FitStated),
+            GridPanel::new(
+                "(b) x–z, whole run",
+                LABELS[0],
+                LABELS[2],
+                whole_plane(0, 2),
+            )
+            .with_aspect(Aspect::FitStated),
             GridPanel::new(
                 format!("(c) x–y, first 3 beats ({t_few:.2} s)"),
                 LABELS[0],
@@ -327,8 +348,11 @@ fn write_paths_mm(
         mm.iter()
             .enumerate()
             .map(|(i, p)| {
-                Series2::line("", p.iter().map(|q| (q[a], q[b])).collect())
-                    .with_style(plot::Style::line().with_color(palette_color(i)).with_width(2))
+                Series2::line("", p.iter().map(|q| (q[a], q[b])).collect()).with_style(
+                    plot::Style::line()
+                        .with_color(palette_color(i))
+                        .with_width(2),
+                )
             })
             .collect()
     };
@@ -380,7 +404,11 @@ fn write_paths_mm(
         .enumerate()
         .map(|(i, m)| (label(m), palette_color(i)))
         .collect();
-    let size = if zoom { (1600, 1000) } else { plot::FIGURE_SIZE };
+    let size = if zoom {
+        (1600, 1000)
+    } else {
+        plot::FIGURE_SIZE
+    };
     panel_grid(stem, title, size, cols, &panels, &legend)
 }
 
@@ -546,10 +574,7 @@ fn write_fig6(stem: &Path, study: &StudyResult, cfg: &StudyConfig) -> Result<()>
             cfg.run.duration_s
         ),
         &styles(study),
-        &[
-            panel(1, "(a) forward: x–y"),
-            panel(2, "(b) upward: x–z"),
-        ],
+        &[panel(1, "(a) forward: x–y"), panel(2, "(b) upward: x–z")],
         spacing,
     )
     .map_err(plot_err("Fig. 6"))?;

@@ -404,8 +404,11 @@ pub fn write_figures(
     // The 0–5 µm band, where an accumulating cell stays, as a dark line at 5 µm in panel (b).
     let mut near = coloured(whole.clone());
     near.push(
-        Series2::line("", vec![(0.0, 5.0), (t_end, 5.0)])
-            .with_style(plot::Style::line().with_color([0x30, 0x30, 0x30]).with_width(2)),
+        Series2::line("", vec![(0.0, 5.0), (t_end, 5.0)]).with_style(
+            plot::Style::line()
+                .with_color([0x30, 0x30, 0x30])
+                .with_width(2),
+        ),
     );
     panel_grid(
         &fdir.join("accumulation"),
@@ -421,7 +424,12 @@ pub fn write_figures(
         (1200, 1000),
         1,
         &[
-            GridPanel::new("(a) whole range", "t (min)", height, coloured(whole.clone())),
+            GridPanel::new(
+                "(a) whole range",
+                "t (min)",
+                height,
+                coloured(whole.clone()),
+            ),
             GridPanel::new(
                 format!("(b) the first 10 µm (line: 5 µm above {surface})"),
                 "t (min)",
@@ -503,8 +511,13 @@ pub fn write_figures(
                         .with_style(plot::Style::points().with_color([0x20, 0x20, 0x20])),
                 );
             }
-            GridPanel::new(format!("({}) {}", letter(i), m.id), "x (µm)", "y (µm)", series)
-                .with_aspect(Aspect::Equal)
+            GridPanel::new(
+                format!("({}) {}", letter(i), m.id),
+                "x (µm)",
+                "y (µm)",
+                series,
+            )
+            .with_aspect(Aspect::Equal)
         })
         .collect();
     panel_grid(
@@ -595,7 +608,9 @@ pub fn warnings(study: &NearWallResult) -> Vec<String> {
     w
 }
 
-fn write_report(
+/// `report.md` of the study near a surface, the figures `figs` (from [`write_figures`]) with
+/// their numbers and captions.
+pub fn write_report(
     dir: &Path,
     study: &NearWallResult,
     cfg: &NearWallConfig,
@@ -795,9 +810,16 @@ fn write_report(
     )?;
     writeln!(r, "## Figures\n")?;
     for f in figs {
-        let stem = Path::new(f).file_stem().and_then(|s| s.to_str()).unwrap_or("");
+        let stem = Path::new(f)
+            .file_stem()
+            .and_then(|s| s.to_str())
+            .unwrap_or("");
         match crate::plot::captions::caption(stem) {
-            Some(c) => writeln!(r, "![Fig. {}]({f})\n\n*Fig. {}.* {}\n", c.number, c.number, c.caption)?,
+            Some(c) => writeln!(
+                r,
+                "![Fig. {}]({f})\n\n*Fig. {}.* {}\n",
+                c.number, c.number, c.caption
+            )?,
             None => writeln!(r, "![{f}]({f})")?,
         }
     }

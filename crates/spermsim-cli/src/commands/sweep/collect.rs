@@ -500,13 +500,25 @@ fn map_figure(dir: &Path, m: &Manifest, results: &[Option<PointResult>]) -> Resu
     );
     let hatched = panels.iter().any(|p| p.uncertain.iter().any(|u| *u));
     let note: Option<String> = match (note, hatched) {
-        (Some(n), true) => Some(format!("{n}   hatched: 95 % interval wider than {UNCERTAIN_WIDTH}")),
-        (None, true) => Some(format!("hatched: the fraction's 95 % interval is wider than {UNCERTAIN_WIDTH}")),
+        (Some(n), true) => Some(format!(
+            "{n}   hatched: 95 % interval wider than {UNCERTAIN_WIDTH}"
+        )),
+        (None, true) => Some(format!(
+            "hatched: the fraction's 95 % interval is wider than {UNCERTAIN_WIDTH}"
+        )),
         (n, false) => n.map(str::to_string),
     };
     let stem = dir.join("map");
     heat_maps(
-        &stem, &title, &x_label, &y_label, &xs, &ys, &panels, &markers, note.as_deref(),
+        &stem,
+        &title,
+        &x_label,
+        &y_label,
+        &xs,
+        &ys,
+        &panels,
+        &markers,
+        note.as_deref(),
     )
     .map_err(|e| anyhow!("map figure: {e}"))
     .with_context(|| format!("in {}", dir.display()))
