@@ -600,7 +600,9 @@ fn a_two_axis_grid_draws_its_heat_maps() {
     assert_eq!((info.info().width, info.info().height), (1840, 900));
     let svg = std::fs::read_to_string(out.join("map.svg")).unwrap();
     for t in [
-        "beat.frequency_hz × fluid.viscosity_pa_s",
+        "Fig. S1: viscosity against frequency",
+        "frequency (Hz, categorical)",
+        "viscosity (Pa·s, categorical)",
         "progression speed",
         "chance to reach 500 µm in 1 min",
         "µm/s",

@@ -2035,9 +2035,9 @@ impl Scene for OffsetPaths {
 
 /// Fig. 6 analog as offset paths: for each panel (e.g. the x–y and x–z projections), one row
 /// per model, `spacing` µm apart along the panel's vertical axis (model order from the top),
-/// the raw head path in a light tint of the model's colour and its beat-averaged path over it in
-/// the full colour; ids at the left of the rows, a scale bar for the vertical axis, the legend
-/// mapping ids to labels. Both axes keep their units but not equal aspect (the rows' few µm of
+/// the raw head path in grey ([`RAW_PATH_GREY`]) and its beat-averaged path over it in the
+/// model's colour; ids at the left of the rows, a scale bar for the vertical axis, and a key of
+/// the two line styles (the rows already name the models). Both axes keep their units but not equal aspect (the rows' few µm of
 /// wiggle over hundreds of µm of progress would not be visible). Writes `stem.png` and
 /// `stem.svg` ([`OFFSET_PATHS_SIZE`]).
 pub fn offset_paths_figure(

@@ -261,10 +261,17 @@ fn write_head_path_figure(stem: &Path, normal: &ModelResult) -> Result<()> {
             ),
         ]
     };
-    // The whole run: the raw path in grey (a band at this scale) under its average over each
-    // beat period, which shows the drift the band hides.
+    // The whole run: the raw path in grey (a band at this scale) under its average over one
+    // turn of the helix (the beat and the head's rotation both averaged out), which shows the
+    // drift the band hides.
     let all: Vec<[f64; 3]> = tr.poses.iter().map(|p| um(p.position)).collect();
-    let avg = moving_average(&all, tr.steps_per_period);
+    let turn_steps = (normal.helix.turn_period_s / tr.step_s).round();
+    let turn_steps = if turn_steps.is_finite() && turn_steps >= 1.0 {
+        (turn_steps as usize).min(all.len() / 2).max(1)
+    } else {
+        tr.steps_per_period
+    };
+    let avg = moving_average(&all, turn_steps);
     let whole_plane = |a: usize, b: usize| {
         vec![
             Series2::line("", whole.iter().map(|p| (p[a], p[b])).collect()).with_style(
@@ -323,7 +330,7 @@ fn write_head_path_figure(stem: &Path, normal: &ModelResult) -> Result<()> {
         ],
         &[
             ("raw path".to_string(), study_plot::RAW_PATH_GREY),
-            ("beat-averaged".to_string(), palette_color(0)),
+            ("averaged over one turn".to_string(), palette_color(0)),
         ],
     )
     .map_err(plot_err("Fig. 5 head path"))?;

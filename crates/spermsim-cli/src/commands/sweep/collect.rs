@@ -577,6 +577,31 @@ mod tests {
     use super::*;
 
     #[test]
+    fn axis_titles_name_quantity_and_unit() {
+        assert_eq!(
+            axis_title("cell.head_scale"),
+            "head scale (× base cell, categorical)"
+        );
+        assert_eq!(
+            axis_title("fluid.viscosity_pa_s"),
+            "viscosity (Pa·s, categorical)"
+        );
+        assert_eq!(
+            axis_title("fluid.viscosity_mpa_s"),
+            "viscosity (mPa·s, categorical)"
+        );
+        assert_eq!(
+            axis_title("beat.frequency_hz"),
+            "frequency (Hz, categorical)"
+        );
+        assert_eq!(axis_title("run.duration_s"), "duration (s, categorical)");
+        assert_eq!(
+            axis_title("run.steps_per_period"),
+            "steps per period (value, categorical)"
+        );
+    }
+
+    #[test]
     fn column_kinds() {
         assert_eq!(kind(&[Cell::I(1), Cell::Null]), Kind::Int);
         assert_eq!(kind(&[Cell::I(1), Cell::F(0.5)]), Kind::Double);
