@@ -557,7 +557,7 @@ pub fn axis_title(key: &str) -> String {
                     last[..last.len() - suffix.len()].replace('_', " "),
                     unit.to_string(),
                 ),
-                None => (last.replace('_', " "), key.to_string()),
+                None => (last.replace('_', " "), "value".to_string()),
             }
         }
     };
