@@ -345,15 +345,25 @@ impl Scene for HeatMaps {
             .titled(&self.title, bold(TITLE_PX))
             .map_err(re)?;
         let (_, h) = body.dim_in_pixel();
+        // The note under the maps: one line per `\n`, each shrunk to fit the width.
+        let note_lines: Vec<&str> = self
+            .note
+            .as_deref()
+            .map(|n| n.lines().collect())
+            .unwrap_or_default();
+        let foot_h = 16 + 28 * note_lines.len() as u32;
         let (body, foot) = match &self.note {
-            Some(_) => body.split_vertically(h.saturating_sub(44)),
+            Some(_) => body.split_vertically(h.saturating_sub(foot_h)),
             None => (body.clone(), body.clone()),
         };
-        if let Some(note) = &self.note {
+        let (fw, _) = foot.dim_in_pixel();
+        for (i, line) in note_lines.iter().enumerate() {
+            let (text, style) =
+                super::panels::fit_line(&foot, line, TICK_PX, 14.0, fw as f64 - 40.0, false)?;
             foot.draw(&Text::new(
-                note.clone(),
-                (20, 10),
-                font(TICK_PX).pos(Pos::new(HPos::Left, VPos::Top)),
+                text,
+                (20, 8 + 28 * i as i32),
+                style.pos(Pos::new(HPos::Left, VPos::Top)),
             ))
             .map_err(re)?;
         }

@@ -499,14 +499,23 @@ fn map_figure(dir: &Path, m: &Manifest, results: &[Option<PointResult>]) -> Resu
         if failed { " (grey: no result)" } else { "" }
     );
     let hatched = panels.iter().any(|p| p.uncertain.iter().any(|u| *u));
-    let note: Option<String> = match (note, hatched) {
-        (Some(n), true) => Some(format!(
-            "{n}   hatched: 95 % interval wider than {UNCERTAIN_WIDTH}"
-        )),
-        (None, true) => Some(format!(
-            "hatched: the fraction's 95 % interval is wider than {UNCERTAIN_WIDTH}"
-        )),
-        (n, false) => n.map(str::to_string),
+    // The widest 95 % interval of the fraction, stated under the maps.
+    let widest = pick(&["reach", "fraction_ci95_low"], 1.0)
+        .iter()
+        .zip(pick(&["reach", "fraction_ci95_high"], 1.0))
+        .filter_map(|(lo, hi)| Some(hi? - (*lo)?))
+        .fold(None, |m: Option<f64>, w| Some(m.map_or(w, |m| m.max(w))));
+    let mut extra = Vec::new();
+    if let Some(w) = widest.filter(|_| reach.cells > 0) {
+        extra.push(format!("(b): 95 % intervals at most ±{:.2}", 0.5 * w));
+    }
+    if hatched {
+        extra.push(format!("hatched: interval wider than {UNCERTAIN_WIDTH}"));
+    }
+    let note: Option<String> = match (note, extra.is_empty()) {
+        (n, true) => n.map(str::to_string),
+        (Some(n), false) => Some(format!("{n}\n{}", extra.join("; "))),
+        (None, false) => Some(extra.join("; ")),
     };
     let stem = dir.join("map");
     heat_maps(
