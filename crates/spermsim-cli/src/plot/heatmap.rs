@@ -32,6 +32,10 @@ pub struct HeatPanel {
     pub values: Vec<Option<f64>>,
     /// Colour range; `None`: the finite values' minimum and maximum.
     pub range: Option<(f64, f64)>,
+    /// Cells whose value is uncertain enough to span a colour class (e.g. a fraction whose
+    /// 95 % Wilson interval is wider than 0.2), `uncertain[iy · nx + ix]`; they are hatched.
+    /// Empty: none.
+    pub uncertain: Vec<bool>,
 }
 
 /// A labelled point drawn over every panel.
@@ -128,6 +132,7 @@ impl HeatMaps {
             }
             wmax + 12 + AXIS_PX as u32 + 8
         };
+        super::raster::note_axes(&self.x_label, &self.y_label);
         let mut chart = ChartBuilder::on(&main)
             .margin_top(10)
             .margin_right(14)
@@ -161,16 +166,40 @@ impl HeatMaps {
             for ix in 0..nx {
                 let (x, y) = (ix as f64, iy as f64);
                 let rect = [(x - 0.5, y - 0.5), (x + 0.5, y + 0.5)];
+                // A thin white gap around every cell: the axes are categories, not a continuum.
+                let inner = [(x - 0.47, y - 0.47), (x + 0.47, y + 0.47)];
                 match p.values[iy * nx + ix] {
                     Some(v) if v.is_finite() => {
-                        let c = sequential((v - lo) / span);
+                        let t = (v - lo) / span;
+                        let c = sequential(t);
                         chart
-                            .draw_series(std::iter::once(Rectangle::new(rect, rgb(c).filled())))
+                            .draw_series(std::iter::once(Rectangle::new(inner, rgb(c).filled())))
                             .map_err(re)?;
+                        if p.uncertain.get(iy * nx + ix).copied().unwrap_or(false) {
+                            // Diagonal hatching in a colour that contrasts with the cell.
+                            let ink = if t > 0.6 { TEXT } else { WHITE };
+                            let h: f64 = 0.47;
+                            let lines: Vec<PathElement<(f64, f64)>> =
+                                [-1.2f64, -0.6, 0.0, 0.6, 1.2]
+                                    .iter()
+                                    .map(|f| {
+                                        // The segment of v = u + c inside the cell's square.
+                                        let c = f * h;
+                                        let u0 = (-h).max(-h - c);
+                                        let u1 = h.min(h - c);
+                                        PathElement::new(
+                                            vec![(x + u0, y + u0 + c), (x + u1, y + u1 + c)],
+                                            ink.stroke_width(2),
+                                        )
+                                    })
+                                    .collect();
+                            chart.draw_series(lines).map_err(re)?;
+                        }
                     }
                     _ => {
+                        let _ = rect;
                         chart
-                            .draw_series(std::iter::once(Rectangle::new(rect, missing.filled())))
+                            .draw_series(std::iter::once(Rectangle::new(inner, missing.filled())))
                             .map_err(re)?;
                         let s = AXIS.stroke_width(1);
                         chart
@@ -316,15 +345,25 @@ impl Scene for HeatMaps {
             .titled(&self.title, bold(TITLE_PX))
             .map_err(re)?;
         let (_, h) = body.dim_in_pixel();
+        // The note under the maps: one line per `\n`, each shrunk to fit the width.
+        let note_lines: Vec<&str> = self
+            .note
+            .as_deref()
+            .map(|n| n.lines().collect())
+            .unwrap_or_default();
+        let foot_h = 16 + 28 * note_lines.len() as u32;
         let (body, foot) = match &self.note {
-            Some(_) => body.split_vertically(h.saturating_sub(44)),
+            Some(_) => body.split_vertically(h.saturating_sub(foot_h)),
             None => (body.clone(), body.clone()),
         };
-        if let Some(note) = &self.note {
+        let (fw, _) = foot.dim_in_pixel();
+        for (i, line) in note_lines.iter().enumerate() {
+            let (text, style) =
+                super::panels::fit_line(&foot, line, TICK_PX, 14.0, fw as f64 - 40.0, false)?;
             foot.draw(&Text::new(
-                note.clone(),
-                (20, 10),
-                font(TICK_PX).pos(Pos::new(HPos::Left, VPos::Top)),
+                text,
+                (20, 8 + 28 * i as i32),
+                style.pos(Pos::new(HPos::Left, VPos::Top)),
             ))
             .map_err(re)?;
         }
