@@ -281,3 +281,59 @@ fn bad_inputs_fail_with_one_line_naming_file_and_line() {
     assert!(e.contains("unknown preset"), "{e}");
     let _ = std::fs::remove_dir_all(&d);
 }
+
+/// The elastohydrodynamic beat answers to the fluid of the beat file's `[fluid]` table: at three
+/// times saline's viscosity its emergent frequency falls (the load-response table's trend,
+/// docs/mechanics.md), and a bad viscosity is a one-line error naming the key and its line.
+#[test]
+fn beat_file_fluid_sets_the_viscosity_of_the_emergent_beat() {
+    let d = scratch("fluid");
+    let frequency = |name: &str, fluid: &str| -> f64 {
+        let f = d.join(format!("{name}.toml"));
+        std::fs::write(
+            &f,
+            format!("[beat]\nmodel = \"elastohydrodynamic\"\n{fluid}"),
+        )
+        .unwrap();
+        let out = d.join(name);
+        run_ok(&[
+            "beat",
+            "--preset",
+            "A",
+            "--beat",
+            f.to_str().unwrap(),
+            "--snapshots",
+            "64",
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        report(&out)["beat_frequency_hz"].as_f64().unwrap()
+    };
+    let saline = frequency("saline", "");
+    let same = frequency("same", "[fluid]\nviscosity_pa_s = 1.02e-3\n");
+    let thick = frequency("thick", "[fluid]\nviscosity_pa_s = 3.06e-3\n");
+    assert_eq!(saline, same, "saline by default");
+    assert!(
+        thick < 0.95 * saline,
+        "three times the viscosity: {thick} Hz, saline {saline} Hz"
+    );
+    let f = d.join("bad.toml");
+    std::fs::write(
+        &f,
+        "[beat]\nmodel = \"elastohydrodynamic\"\n[fluid]\nviscosity_pa_s = -1.0\n",
+    )
+    .unwrap();
+    let err = run_err(&[
+        "beat",
+        "--preset",
+        "A",
+        "--beat",
+        f.to_str().unwrap(),
+        "--out",
+        d.join("bad").to_str().unwrap(),
+    ]);
+    assert!(
+        err.contains("line 4") && err.contains("fluid.viscosity_pa_s"),
+        "{err}"
+    );
+}

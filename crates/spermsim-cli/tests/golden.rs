@@ -47,8 +47,10 @@ fn cases() -> Vec<(String, String)> {
     ));
     v.push((
         "A lighthill exact head".into(),
-        a("[head]\nresistance = \"exact\"\n[hydro]\nrft = \"lighthill\"\nwavelength_um = 50.0\n\
-           [run]\nduration_s = 4.0\nsteps_per_period = 100\n"),
+        a(
+            "[head]\nresistance = \"exact\"\n[hydro]\nrft = \"lighthill\"\nwavelength_um = 50.0\n\
+           [run]\nduration_s = 4.0\nsteps_per_period = 100\n",
+        ),
     ));
     v.push((
         "A elastohydrodynamic".into(),
@@ -56,8 +58,10 @@ fn cases() -> Vec<(String, String)> {
     ));
     v.push((
         "A wall".into(),
-        a("[hydro]\nmethod = \"stokeslet\"\nforce_points = 42\n[boundary]\nkind = \"wall\"\n\
-           [run]\nduration_s = 0.2\nsteps_per_period = 20\ninitial_position_um = [0.0, 0.0, 8.0]\n"),
+        a(
+            "[hydro]\nmethod = \"stokeslet\"\nforce_points = 42\n[boundary]\nkind = \"wall\"\n\
+           [run]\nduration_s = 0.2\nsteps_per_period = 20\ninitial_position_um = [0.0, 0.0, 8.0]\n",
+        ),
     ));
     v
 }
@@ -154,8 +158,7 @@ fn diff(path: &str, want: &Value, got: &Value, tol: f64, out: &mut Vec<String>) 
 
 #[test]
 fn run_summaries_match_the_recorded_golden_results() {
-    let root =
-        std::env::temp_dir().join(format!("spermsim-golden-run-{}", std::process::id()));
+    let root = std::env::temp_dir().join(format!("spermsim-golden-run-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&root);
     let observed: Vec<(String, Value)> = cases()
         .into_iter()
@@ -181,8 +184,14 @@ fn run_summaries_match_the_recorded_golden_results() {
     assert_eq!(golden.len(), observed.len(), "recorded cases");
     let mut bad = Vec::new();
     for (name, got) in &observed {
-        let want = golden.get(name).unwrap_or_else(|| panic!("{name}: not recorded"));
-        let tol = if name == "A wall" { WALL_TOLERANCE } else { 0.0 };
+        let want = golden
+            .get(name)
+            .unwrap_or_else(|| panic!("{name}: not recorded"));
+        let tol = if name == "A wall" {
+            WALL_TOLERANCE
+        } else {
+            0.0
+        };
         let mut d = Vec::new();
         let (mut w, mut g) = (want.clone(), got.clone());
         if tol > 0.0 {

@@ -3,8 +3,8 @@
 //! (arguments and pipeline).
 
 use clap::Parser;
-use spermsim::beat::BeatConfig;
 use spermsim::mechanics::RodKind;
+use spermsim::scenario::BeatConfig;
 use spermsim_cli::commands::study;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};

@@ -15,8 +15,9 @@
 
 use cap::Cap;
 use proptest::prelude::*;
-use spermsim::beat::{build_model, BeatConfig, MeasuredWaveform};
+use spermsim::beat::MeasuredWaveform;
 use spermsim::geometry::{CellGeometry, MeshOptions};
+use spermsim::scenario::{build_model, BeatConfig};
 use spermsim::CellParams;
 use spermsim_cli::commands::beat::{infer_period, read_beat_config, read_waveform_csv};
 use spermsim_cli::commands::casa::{parse_tracks, Scales};

@@ -4,13 +4,14 @@
 //! evaluating it is what the swimmer does 2 × steps_per_period times per period.
 
 use divan::Bencher;
-use spermsim::beat::{flagellum_base, BeatContext, BeatModel};
+use spermsim::beat::{flagellum_base, BeatModel};
 use spermsim::hydro::{head_resistance, StokesletParams};
 use spermsim::mechanics::config::initial_perturbation_3d;
 use spermsim::mechanics::{
     limit_cycle_3d, Control, ElastohydrodynamicParams, EmergentBeat3d, RodKind,
 };
 use spermsim::morphology::preset;
+use spermsim::scenario::BeatContext;
 
 fn main() {
     divan::main();

@@ -5,13 +5,14 @@
 //! cost per cell. Populations compose tabulated per-period displacements instead.
 
 use glam::{DQuat, DVec3};
-use spermsim::beat::{build_model, BeatConfig, SwitchPointParams};
+use spermsim::beat::SwitchPointParams;
 use spermsim::hydro::{exact_ellipsoid, Rft, RftCoefficients};
 use spermsim::morphology::preset;
 use spermsim::predict::{
     direct_simulation, simulate_population, DirectOptions, NoiseModel, PolyFit, PopulationParams,
     WaveformGrid,
 };
+use spermsim::scenario::{build_model, BeatConfig};
 use spermsim::swim::{Mode, Pose, RunParams, Swimmer};
 
 fn main() {

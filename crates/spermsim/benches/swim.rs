@@ -9,11 +9,10 @@
 //! so the measured waveform must be within 2× of the switch-point run.
 
 use glam::DVec3;
-use spermsim::beat::{
-    beat_measures, build_model, sample_period, BeatConfig, BeatModel, MeasuredWaveform, WaveformRow,
-};
+use spermsim::beat::{beat_measures, sample_period, BeatModel, MeasuredWaveform, WaveformRow};
 use spermsim::hydro::{exact_ellipsoid, head_resistance, Rft, RftCoefficients, StokesletParams};
 use spermsim::morphology::preset;
+use spermsim::scenario::{build_model, BeatConfig};
 use spermsim::swim::{
     swim_measures, swimming_frame_amplitude_m, MeasureInputs, Mode, RunParams, Swimmer,
 };

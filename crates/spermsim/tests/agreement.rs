@@ -30,8 +30,9 @@
 //! the nonlocal speed came out 1.43× — and 9× at 110 nodes — the RFT value.)
 
 use glam::DVec3;
-use spermsim::beat::{sample_period, BeatConfig, MeasuredWaveform, WaveformRow};
+use spermsim::beat::{sample_period, MeasuredWaveform, WaveformRow};
 use spermsim::morphology::preset;
+use spermsim::scenario::BeatConfig;
 use spermsim::scenario::{BeatSource, HydroMethod, RunMode, Scenario, ScenarioSpec};
 use spermsim::swim::{Mode, RunParams};
 use spermsim::CellParams;
@@ -60,7 +61,7 @@ fn beat_config(text: &str) -> BeatConfig {
 fn measured(factor: f64) -> MeasuredWaveform {
     let mut cell = preset("A").unwrap().cell;
     cell.scale_tail_length(factor);
-    let beat = spermsim::beat::build_model(
+    let beat = spermsim::scenario::build_model(
         &cell,
         &beat_config("model = \"activated_wave\"\nfrequency_hz = 15.0\n"),
     )

@@ -8,6 +8,7 @@ use spermsim::beat::measures::{curvature_vector, max_amplitude};
 use spermsim::beat::switch_point::{doublet_positions, group_moments};
 use spermsim::beat::*;
 use spermsim::morphology::preset;
+use spermsim::scenario::{build_model, BeatConfig};
 use spermsim::{CellParams, Error};
 use std::f64::consts::PI;
 

@@ -3,14 +3,14 @@
 //! shape against the rod's own free-swimming speed.
 
 use glam::DVec3;
-use spermsim::beat::{
-    beat_measures, build_model, build_model_with, elastohydrodynamic_default, flagellum_base,
-    sample_period, BeatConfig, BeatContext, BeatModel,
-};
+use spermsim::beat::{beat_measures, flagellum_base, sample_period, BeatModel};
 use spermsim::hydro::{head_resistance, Rft, RftCoefficients, StokesletParams};
 use spermsim::mechanics::config::initial_perturbation;
 use spermsim::mechanics::{limit_cycle, Control, ElastohydrodynamicParams, EmergentBeat};
 use spermsim::morphology::preset;
+use spermsim::scenario::{
+    build_model, build_model_with, elastohydrodynamic_default, BeatConfig, BeatContext,
+};
 use spermsim::swim::{Mode, RunParams, Swimmer};
 use spermsim::units::SALINE_VISCOSITY_PA_S;
 

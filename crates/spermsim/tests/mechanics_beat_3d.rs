@@ -4,7 +4,7 @@
 //! (docs/mechanics.md, "The 3D emergent beat", lists the measured numbers).
 
 use glam::DVec3;
-use spermsim::beat::{build_model, flagellum_base, BeatConfig, BeatContext, BeatModel, BeatState};
+use spermsim::beat::{flagellum_base, BeatModel, BeatState};
 use spermsim::hydro::{head_resistance, Resistance, Rft, RftCoefficients, StokesletParams};
 use spermsim::mechanics::config::{initial_perturbation, initial_perturbation_3d};
 use spermsim::mechanics::{
@@ -12,6 +12,7 @@ use spermsim::mechanics::{
     StepOptions,
 };
 use spermsim::morphology::preset;
+use spermsim::scenario::{build_model, BeatConfig, BeatContext};
 use spermsim::swim::{Mode, RunParams, Swimmer};
 use spermsim::units::SALINE_VISCOSITY_PA_S;
 use spermsim::CellParams;

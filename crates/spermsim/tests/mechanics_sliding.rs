@@ -2,7 +2,6 @@
 //! active moment, its wiring into the rod, the self-organised base → tip wave of preset A and
 //! its `[beat]` configuration (docs/mechanics.md, "Sliding-force curvature control").
 
-use spermsim::beat::{build_model, BeatConfig};
 use spermsim::mechanics::{
     distal_moment, limit_cycle, load_response, markdown_table, Base, CycleOptions, Drag, Dynein,
     ElastohydrodynamicParams, Feedback, Filament, HeadDrag, LimitCycle, LoadResponseOptions,
@@ -10,6 +9,7 @@ use spermsim::mechanics::{
     DEFAULT_SLIDING_CONTROL,
 };
 use spermsim::morphology::preset;
+use spermsim::scenario::{build_model, BeatConfig};
 use spermsim::units::SALINE_VISCOSITY_PA_S;
 
 const N: usize = 100;

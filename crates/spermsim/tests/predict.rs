@@ -3,7 +3,7 @@
 //! rotational diffusion, and reproducibility.
 
 use glam::{DQuat, DVec3};
-use spermsim::beat::{build_model, BeatConfig, BeatModel, SwitchPointParams};
+use spermsim::beat::{BeatModel, SwitchPointParams};
 use spermsim::hydro::{exact_ellipsoid, Rft, RftCoefficients};
 use spermsim::morphology::preset;
 use spermsim::predict::population::thermal_rotational_diffusion_rad2_s;
@@ -11,6 +11,7 @@ use spermsim::predict::{
     cell_seed, compose_periods, direct_simulation, simulate_population, DirectOptions, NoiseModel,
     PolyFit, PopulationParams, WaveformGrid,
 };
+use spermsim::scenario::{build_model, BeatConfig};
 use spermsim::swim::{Mode, Pose, RunParams, Screw, Swimmer};
 use spermsim::Error;
 

@@ -1,11 +1,10 @@
 //! Verification of the swimmer against exact results and invariants (REFERENCES.md).
 
 use glam::{DMat3, DQuat, DVec3};
-use spermsim::beat::{
-    build_model, BeatConfig, BeatModel, BeatState, PlanarWave, PlanarWaveParams, SwitchPointParams,
-};
+use spermsim::beat::{BeatModel, BeatState, PlanarWave, PlanarWaveParams, SwitchPointParams};
 use spermsim::hydro::{exact_ellipsoid, Resistance, Rft, RftCoefficients};
 use spermsim::morphology::preset;
+use spermsim::scenario::{build_model, BeatConfig};
 use spermsim::swim::{fluid, Mode, Pose, RunParams, Swimmer, Trajectory};
 use spermsim::units::um;
 use std::f64::consts::PI;

@@ -2,9 +2,12 @@
 //! cell with the head held fixed, over one period.
 //!
 //! `--beat` is a TOML file with a `[beat]` table (as in run configs; see
-//! `spermsim::beat::BeatConfig`) or directly a waveform CSV (`t_s,s_um,x_um,y_um,z_um`, period
+//! `spermsim::scenario::BeatConfig`) or directly a waveform CSV (`t_s,s_um,x_um,y_um,z_um`, period
 //! inferred as the number of snapshots × their spacing). Without `--beat` the default dynein
-//! switch-point model is used.
+//! switch-point model is used. A `[fluid]` table beside `[beat]` sets the fluid as in run
+//! configs (`viscosity_pa_s` or `temperature_c`; default saline at 25 °C): the prescribed beats
+//! do not feel it, the elastohydrodynamic beat does. The beat is built by the cell's
+//! [`spermsim::scenario::Scenario`], as `spermsim run` builds it.
 //!
 //! Writes into DIR: `waveform.csv` (snapshots over one period, in the import format, so it can
 //! be fed back with `--beat`), `beat.json` (`beat_frequency_hz`, `max_amplitude_um`,
@@ -22,9 +25,9 @@ use anyhow::{anyhow, bail, Context, Result};
 use clap::Args;
 use serde::{Deserialize, Serialize};
 use spermsim::beat::{
-    beat_measures, build_model, sample_period, BeatConfig, BeatModel, MeasuredWaveform,
-    WaveformRow, WaveformSamples,
+    beat_measures, sample_period, BeatModel, MeasuredWaveform, WaveformRow, WaveformSamples,
 };
+use spermsim::scenario::{BeatConfig, BeatSource, FluidSection, Scenario, ScenarioSpec};
 use spermsim::swim::sanity;
 use spermsim::{limits, CellParams, Error};
 use std::io::Write;
@@ -59,10 +62,12 @@ pub struct BeatArgs {
 /// Column names of the waveform CSV, in the order written.
 pub const CSV_COLUMNS: [&str; 5] = ["t_s", "s_um", "x_um", "y_um", "z_um"];
 
-/// A file holding a `[beat]` table (other tables of a run config are ignored here).
+/// A file holding a `[beat]` table and optionally a `[fluid]` table (the other tables of a run
+/// config are ignored here).
 #[derive(Debug, Deserialize)]
 struct BeatFile {
     beat: Option<BeatConfig>,
+    fluid: Option<FluidSection>,
 }
 
 /// Contents of `beat.json`.
@@ -163,67 +168,84 @@ pub fn load_model(cell: &CellParams, beat: Option<&Path>) -> Result<Box<dyn Beat
 
 /// [`load_model`] and the beat frequency the input prescribes
 /// ([`BeatConfig::configured_frequency_hz`]; 1/period for a waveform CSV).
+///
+/// A model beat is the one of the cell's [`Scenario`], as `spermsim run` builds it: the same
+/// placement and checks, and the elastohydrodynamic beat against the cell's head in the fluid
+/// of the file's `[fluid]` table (saline at 25 °C without one). A measured waveform is measured
+/// as it is, whatever the cell: `spermsim beat` describes a shape, and only a run attaches it
+/// to a head (where [`Scenario::build`] checks that it fits).
 pub fn load_model_and_frequency(
     cell: &CellParams,
     beat: Option<&Path>,
 ) -> Result<(Box<dyn BeatModel>, Option<f64>)> {
+    let mut spec = ScenarioSpec::for_cell(cell.clone());
     let Some(path) = beat else {
-        let config = BeatConfig::default();
-        let model = build_model(cell, &config).map_err(|e| anyhow!("{e}"))?;
-        return Ok((model, config.configured_frequency_hz()));
+        return scenario_beat(&spec).map_err(|e| anyhow!("{e}"));
     };
-    let model = load_model_from(cell, path)?;
-    let is_csv = path
-        .extension()
-        .is_some_and(|e| e.eq_ignore_ascii_case("csv"));
-    let hz = if is_csv {
-        model.period().map(|p| 1.0 / p)
-    } else {
-        read_beat_config(path)?.configured_frequency_hz()
-    };
-    Ok((model, hz))
-}
-
-fn load_model_from(cell: &CellParams, path: &Path) -> Result<Box<dyn BeatModel>> {
     let is_csv = path
         .extension()
         .is_some_and(|e| e.eq_ignore_ascii_case("csv"));
     if is_csv {
         let rows = read_waveform_csv(path)?;
         let period = infer_period(&rows).map_err(|e| lib_err(path, e))?;
-        return Ok(Box::new(
-            MeasuredWaveform::from_rows(&rows, period).map_err(|e| lib_err(path, e))?,
-        ));
+        let w = MeasuredWaveform::from_rows(&rows, period).map_err(|e| lib_err(path, e))?;
+        let hz = w.period().map(|p| 1.0 / p);
+        return Ok((Box::new(w), hz));
     }
-    let config = read_beat_config(path)?;
-    match &config {
+    let text = crate::input::read_config_text(path, "beat file")?;
+    let file = read_beat_file(&text, path)?;
+    let located = |e: Error| crate::input::located(e, &text, path);
+    spec.viscosity_pa_s = file
+        .fluid
+        .unwrap_or_default()
+        .viscosity_pa_s()
+        .map_err(located)?;
+    match &file.beat {
         BeatConfig::WaveformCsv(w) => {
             let csv = path.parent().unwrap_or(Path::new(".")).join(&w.path);
             let rows = read_waveform_csv(&csv)?;
-            Ok(Box::new(
-                MeasuredWaveform::from_rows(&rows, w.period_s).map_err(|e| lib_err(&csv, e))?,
-            ))
+            let m = MeasuredWaveform::from_rows(&rows, w.period_s).map_err(|e| lib_err(&csv, e))?;
+            Ok((Box::new(m), file.beat.configured_frequency_hz()))
         }
-        _ => build_model(cell, &config).map_err(|e| {
-            // A parameter error names its `beat.key`: point at its line in the file.
-            match crate::input::read_config_text(path, "beat file") {
-                Ok(text) => crate::input::located(e, &text, path),
-                Err(_) => lib_err(path, e),
-            }
-        }),
+        // A parameter error names its `beat.key` (or `fluid.key`): point at its line.
+        c => {
+            spec.beat = BeatSource::Config(c.clone());
+            scenario_beat(&spec).map_err(located)
+        }
     }
+}
+
+/// The beat of the scenario of `spec`, and the frequency its input prescribes.
+fn scenario_beat(spec: &ScenarioSpec) -> spermsim::Result<(Box<dyn BeatModel>, Option<f64>)> {
+    let sc = Scenario::build(spec)?;
+    Ok((sc.beat, sc.configured_frequency_hz))
+}
+
+/// The `[beat]` and `[fluid]` tables of a beat file (its text read from `path`).
+fn read_beat_file(text: &str, path: &Path) -> Result<BeatFileTables> {
+    let file: BeatFile = parse_toml(text, path).map_err(|e| locate_unknown_field(e, text))?;
+    let beat = file.beat.ok_or_else(|| {
+        anyhow!(
+            "{}: no [beat] table (expected e.g. `[beat]` / `model = \"switch_point\"`)",
+            path.display()
+        )
+    })?;
+    Ok(BeatFileTables {
+        beat,
+        fluid: file.fluid,
+    })
+}
+
+/// The tables of a beat file `spermsim beat` uses.
+struct BeatFileTables {
+    beat: BeatConfig,
+    fluid: Option<FluidSection>,
 }
 
 /// The `[beat]` table of a TOML beat file, parse errors as one line naming the file and line.
 pub fn read_beat_config(path: &Path) -> Result<BeatConfig> {
     let text = crate::input::read_config_text(path, "beat file")?;
-    let file: BeatFile = parse_toml(&text, path).map_err(|e| locate_unknown_field(e, &text))?;
-    file.beat.ok_or_else(|| {
-        anyhow!(
-            "{}: no [beat] table (expected e.g. `[beat]` / `model = \"switch_point\"`)",
-            path.display()
-        )
-    })
+    Ok(read_beat_file(&text, path)?.beat)
 }
 
 /// serde reports an unknown key of the internally tagged `[beat]` table at the table's start;

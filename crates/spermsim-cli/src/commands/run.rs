@@ -14,15 +14,14 @@ use clap::Parser;
 use glam::DVec3;
 use serde::Serialize;
 use spermsim::analysis::casa::{measure_continuous, CasaOptions, CasaOutcome, View};
-use spermsim::beat::{beat_measures, sample_period, BeatConfig, MeasuredWaveform};
+use spermsim::beat::MeasuredWaveform;
 use spermsim::hydro::StokesletParams;
 use spermsim::limits;
+use spermsim::scenario::BeatConfig;
 use spermsim::scenario::{BeatSource, Scenario, ScenarioSpec};
-use spermsim::swim::bounded::{simulate, BoundedOptions, BoundedRun};
-use spermsim::swim::{
-    sanity, swim_measures, swimming_frame_amplitude_m, MeasureInputs, Mode, Pose, Screw,
-    SwimMeasures, Swimmer,
-};
+use spermsim::scenario::{Outcome, SwimPath};
+use spermsim::swim::bounded::{BoundedOptions, BoundedRun};
+use spermsim::swim::{Mode, Pose, Screw, SwimMeasures, Swimmer, Trajectory};
 use spermsim::CellParams;
 use std::io::{BufWriter, IsTerminal, Write};
 use std::path::{Path, PathBuf};
@@ -522,10 +521,6 @@ pub fn load(path: &Path) -> Result<Setup> {
             duration * cfg.casa.frame_rate_hz,
         )
         .map_err(lib)?;
-    if !scenario.boundary.is_unbounded() {
-        let period = scenario.beat.period().unwrap_or(f64::NAN);
-        spermsim::scenario::limits::check_bounded(duration, period).map_err(lib)?;
-    }
 
     Ok(Setup {
         resolved: ResolvedConfig {
@@ -546,41 +541,26 @@ pub fn load(path: &Path) -> Result<Setup> {
     })
 }
 
-/// Run the simulation and write every file into `dir`.
+/// Run the simulation ([`Scenario::simulate`]: the integrator, the measures and the warnings
+/// are the library's) and write every file into `dir`.
 pub fn execute(setup: &Setup, dir: &Path, quiet: bool) -> Result<Summary> {
-    if !setup.scenario.boundary.is_unbounded() {
-        return execute_bounded(setup, dir, quiet);
+    let sc = &setup.scenario;
+    let bar = progress_bar(quiet)?;
+    let outcome = sc
+        .simulate(&mut |f| bar.set_position((f * 1000.0) as u64))
+        .map_err(|e| anyhow!("{e}"))?;
+    bar.finish_and_clear();
+    match &outcome.path {
+        SwimPath::Periodic(traj) => write_free(setup, dir, traj, &outcome),
+        SwimPath::Bounded { run, options, .. } => write_bounded(setup, dir, run, options, &outcome),
     }
+}
+
+/// The outputs of a run in unbounded fluid.
+fn write_free(setup: &Setup, dir: &Path, traj: &Trajectory, outcome: &Outcome) -> Result<Summary> {
     let sc = &setup.scenario;
     let cell = &setup.resolved.cell;
     let swimmer = sc.swimmer(sc.mode).map_err(|e| anyhow!("{e}"))?;
-    let bar = progress_bar(quiet)?;
-    let mut traj = swimmer
-        .run(&sc.params, &mut |f| bar.set_position((f * 1000.0) as u64))
-        .map_err(|e| anyhow!("{e}"))?;
-    bar.finish_and_clear();
-    // The period cache starts at the origin; `run.initial_position_um` shifts the whole path.
-    let p0 = sc.initial_position;
-    if p0 != DVec3::ZERO {
-        for p in &mut traj.poses {
-            p.position += p0;
-        }
-        let a = DVec3::from_array(traj.screw.axis_point_m) + p0;
-        traj.screw.axis_point_m = a.to_array();
-    }
-    let traj = traj;
-
-    let samples = sample_period(sc.beat.as_ref(), 128).map_err(|e| anyhow!("{e}"))?;
-    let bm = beat_measures(&samples).map_err(|e| anyhow!("beat measures: {e}"))?;
-    let measures = swim_measures(
-        &traj,
-        &MeasureInputs {
-            beat: bm,
-            mass_kg: sc.mass_kg,
-            swimming_frame_amplitude_m: swimming_frame_amplitude_m(&swimmer, &traj),
-        },
-    );
-
     let path = Track {
         t: &traj.t,
         poses: &traj.poses,
@@ -605,13 +585,6 @@ pub fn execute(setup: &Setup, dir: &Path, quiet: bool) -> Result<Summary> {
         measure_continuous(&traj.t, &pos, opts, View::Xy).map_err(|e| anyhow!("CASA: {e}"))?;
     let casa_3d =
         measure_continuous(&traj.t, &pos, opts, View::ThreeD).map_err(|e| anyhow!("CASA: {e}"))?;
-    let mut warnings = sc.warnings.clone();
-    warnings.extend(sanity::check_samples(&samples));
-    warnings.extend(sanity::check_run(
-        &traj,
-        &measures,
-        setup.resolved.beat.configured_frequency_hz(),
-    ));
     let pivot_um = match sc.mode {
         Mode::Clamped { pivot } => Some((pivot * 1e6).to_array()),
         _ => None,
@@ -620,7 +593,7 @@ pub fn execute(setup: &Setup, dir: &Path, quiet: bool) -> Result<Summary> {
         spermsim_version: env!("CARGO_PKG_VERSION"),
         seed: setup.resolved.run.seed,
         config: clone_resolved(&setup.resolved),
-        measures: Some(measures),
+        measures: outcome.measures.clone(),
         casa,
         casa_3d,
         screw: Some(traj.screw),
@@ -629,7 +602,7 @@ pub fn execute(setup: &Setup, dir: &Path, quiet: bool) -> Result<Summary> {
         step_s: traj.step_s,
         duration_s: traj.duration_s(),
         pivot_um,
-        warnings,
+        warnings: outcome.warnings.clone(),
     };
     write_summary(dir, &summary)?;
     Ok(summary)
@@ -657,37 +630,19 @@ fn write_summary(dir: &Path, summary: &Summary) -> Result<()> {
     Ok(())
 }
 
-/// A run near walls: the error-controlled 6-DOF driver ([`simulate`]) instead of the period
-/// cache, the same trajectory columns, the `boundary` block, height and pitch figures and the
+/// The outputs of a run near walls (the error-controlled 6-DOF driver instead of the period
+/// cache): the same trajectory columns, the `boundary` block, height and pitch figures and the
 /// path seen from above; CASA of the (x, y) projection as a chamber records it.
-fn execute_bounded(setup: &Setup, dir: &Path, quiet: bool) -> Result<Summary> {
+fn write_bounded(
+    setup: &Setup,
+    dir: &Path,
+    run: &BoundedRun,
+    opts: &BoundedOptions,
+    outcome: &Outcome,
+) -> Result<Summary> {
     let sc = &setup.scenario;
     let cell = &setup.resolved.cell;
-    let body = sc
-        .contact_body
-        .as_ref()
-        .ok_or_else(|| anyhow!("a run near walls needs the head's contact body"))?;
     let swimmer = sc.swimmer(Mode::Free).map_err(|e| anyhow!("{e}"))?;
-    let period = sc
-        .beat
-        .period()
-        .ok_or_else(|| anyhow!("near walls the beat must be periodic"))?;
-    let opts = BoundedOptions {
-        duration_s: sc.params.duration_s,
-        samples_per_period: sc.params.steps_per_period,
-        ..Default::default()
-    };
-    let start = Pose {
-        position: sc.initial_position,
-        orientation: sc.params.initial_orientation.normalize(),
-    };
-    let bar = progress_bar(quiet)?;
-    let run = simulate(&swimmer, body, &start, &opts, &mut |f| {
-        bar.set_position((f * 1000.0) as u64)
-    })
-    .map_err(|e| anyhow!("{e}"))?;
-    bar.finish_and_clear();
-
     let path = Track {
         t: &run.t,
         poses: &run.poses,
@@ -702,7 +657,7 @@ fn execute_bounded(setup: &Setup, dir: &Path, quiet: bool) -> Result<Summary> {
     write_snapshots(&dir.join("snapshots.csv"), &swimmer, &path, &snaps)?;
     if setup.resolved.output.figures {
         write_head_path(dir, &path, &cell.name)?;
-        write_wall_figures(dir, &run, setup)?;
+        write_wall_figures(dir, run, setup)?;
     }
     if setup.resolved.output.gif {
         write_gif(dir, &swimmer, &path, setup, "near a wall, seen from above")?;
@@ -713,10 +668,6 @@ fn execute_bounded(setup: &Setup, dir: &Path, quiet: bool) -> Result<Summary> {
         measure_continuous(&run.t, &pos, copts, View::Xy).map_err(|e| anyhow!("CASA: {e}"))?;
     let casa_3d =
         measure_continuous(&run.t, &pos, copts, View::ThreeD).map_err(|e| anyhow!("CASA: {e}"))?;
-    let samples = sample_period(sc.beat.as_ref(), 128).map_err(|e| anyhow!("{e}"))?;
-    let mut warnings = sc.warnings.clone();
-    warnings.extend(sanity::check_samples(&samples));
-    warnings.extend(bounded_warnings(&run));
     let s = &run.summary;
     let (wall_z_um, depth_um) = match sc.boundary {
         spermsim::hydro::Boundary::Wall { z_m } => (z_m * 1e6, None),
@@ -748,41 +699,14 @@ fn execute_bounded(setup: &Setup, dir: &Path, quiet: bool) -> Result<Summary> {
         casa_3d,
         screw: None,
         boundary: Some(boundary),
-        period_s: period,
-        step_s: period / opts.samples_per_period as f64,
-        duration_s: run.t.last().copied().unwrap_or(0.0),
+        period_s: outcome.period_s(),
+        step_s: outcome.step_s(),
+        duration_s: outcome.duration_s(),
         pivot_um: None,
-        warnings,
+        warnings: outcome.warnings.clone(),
     };
     write_summary(dir, &summary)?;
     Ok(summary)
-}
-
-/// Loud warnings about a run near walls: a non-finite pose or velocity, a speed above
-/// [`sanity::MAX_SPEED_M_S`].
-fn bounded_warnings(run: &BoundedRun) -> Vec<String> {
-    let mut w = Vec::new();
-    if let Some(k) =
-        run.poses.iter().zip(&run.velocity).position(|(p, v)| {
-            !(p.position.is_finite() && p.orientation.is_finite() && v.is_finite())
-        })
-    {
-        w.push(format!(
-            "non-finite pose or velocity at t = {} s (sample {k}): a numerical failure; do not \
-             use this run",
-            run.t[k]
-        ));
-    }
-    let vmax = run.velocity.iter().map(|v| v.length()).fold(0.0, f64::max);
-    if vmax > sanity::MAX_SPEED_M_S {
-        w.push(format!(
-            "the head moves at up to {:.0} µm/s, above {:.0} µm/s: check the beat and the \
-             discretisation",
-            vmax * 1e6,
-            sanity::MAX_SPEED_M_S * 1e6
-        ));
-    }
-    w
 }
 
 /// height.png/svg, pitch.png/svg (against time) and path_from_above.png/svg (the x–y path as a

@@ -6,7 +6,7 @@
 //! `[cell]` (a preset, a file, inline tables) and the `[output]` table.
 
 use serde::{Deserialize, Serialize};
-use spermsim::beat::BeatConfig;
+use spermsim::scenario::BeatConfig;
 pub use spermsim::scenario::{
     BoundaryKind, BoundarySection, CellScales, FluidSection, HeadResistance, HeadSection,
     HydroMethod, HydroSection, PivotKind, RftLaw, RunMode, RunSection,

@@ -23,7 +23,6 @@
 //! [`HelicalWave`], [`ActivatedWave`] (analytic), [`MeasuredWaveform`] (imported snapshots).
 //! [`measures`] turns one period of samples into the numbers of `beat.json`.
 
-pub mod config;
 pub mod integrate;
 pub mod measured;
 pub mod measures;
@@ -31,9 +30,6 @@ pub mod spline;
 pub mod switch_point;
 pub mod waves;
 
-pub use config::{
-    build_model, build_model_with, elastohydrodynamic_default, BeatConfig, BeatContext,
-};
 pub use measured::{MeasuredWaveform, WaveformRow};
 pub use measures::{beat_measures, sample_period, BeatMeasures, WaveformSamples};
 pub use switch_point::{SwitchPoint, SwitchPointParams};

@@ -74,9 +74,7 @@ use glam::{DQuat, DVec3};
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
 
-/// Length of the paper's normal flagellum (m), on which it places N = 100 dynein nodes: the
-/// reference for the motor density `axoneme.dynein_nodes / REFERENCE_FLAGELLUM_LENGTH_M`.
-pub const REFERENCE_FLAGELLUM_LENGTH_M: f64 = 55e-6;
+use crate::morphology::REFERENCE_FLAGELLUM_LENGTH_M;
 
 /// Parameters of the switch-point model (the `[beat]` table with `model = "switch_point"`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

@@ -13,7 +13,9 @@
 //! integrals are Carlson's: χ = 2 R_F(a₁², a₂², a₃²) (substitute t = λ in DLMF 19.16.1) and
 //! αᵢ = (2/3) R_D(aⱼ², aₖ², aᵢ²) (DLMF 19.16.5 with the distinguished argument last).
 
-use super::stokeslet::{surface_resistance, thickness_scale, StokesletParams, SurfaceResistance};
+use super::stokeslet::{
+    surface_resistance, thickness_scale, StokesletHydro, StokesletParams, SurfaceResistance,
+};
 use super::{check_viscosity, Resistance};
 use crate::error::{Error, Result};
 use crate::geometry::{geodesic_sphere, HeadProfile, TriMesh};
@@ -178,4 +180,15 @@ pub fn head_resistance(
 pub fn head_meshes(head: &HeadParams, params: &StokesletParams) -> Result<(TriMesh, TriMesh, f64)> {
     let profile = HeadProfile::new(head)?;
     body_meshes(|u| profile.map_direction(u), params)
+}
+
+impl StokesletHydro {
+    /// Build for a head: its force-point and quadrature meshes in the body frame and ε from
+    /// `params` ([`head_meshes`]). Here rather than beside [`StokesletHydro::new`] so that the
+    /// solver does not depend on the head's meshing (the dependency points one way:
+    /// `resistance` → `stokeslet`).
+    pub fn for_head(head: &HeadParams, params: StokesletParams, mu: f64) -> Result<Self> {
+        let (coarse, fine, eps) = head_meshes(head, &params)?;
+        Self::new(&coarse, &fine, eps, params, mu)
+    }
 }

@@ -17,8 +17,11 @@ use crate::error::{Error, Result};
 use glam::DVec3;
 use std::f64::consts::PI;
 
-/// Default wavelength along the flagellum (m): one wavelength on the 55 µm normal flagellum.
-pub const DEFAULT_WAVELENGTH_M: f64 = 55e-6;
+/// Default wavelength in the coefficients' logarithm (µm, the unit of the config key
+/// `hydro.wavelength_um`): one wavelength on the normal flagellum
+/// ([`crate::morphology::REFERENCE_FLAGELLUM_LENGTH_M`]). The one definition of this default,
+/// for run configs, the study and the elastohydrodynamic rod.
+pub const DEFAULT_WAVELENGTH_UM: f64 = 55.0;
 
 /// Normal and tangential drag coefficients per unit length (Pa·s = N·s/m²).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -70,7 +73,8 @@ pub enum RftCoefficients {
 impl Default for RftCoefficients {
     fn default() -> Self {
         RftCoefficients::GrayHancock {
-            wavelength_m: DEFAULT_WAVELENGTH_M,
+            // Divided, not multiplied by 1e-6: bitwise the 55e-6 m the rod has always used.
+            wavelength_m: DEFAULT_WAVELENGTH_UM / 1e6,
         }
     }
 }

@@ -1097,17 +1097,6 @@ impl StokesletHydro {
         })
     }
 
-    /// Build for a head: its force-point and quadrature meshes in the body frame and ε from
-    /// `params` (see [`super::resistance::head_meshes`]).
-    pub fn for_head(
-        head: &crate::morphology::HeadParams,
-        params: StokesletParams,
-        mu: f64,
-    ) -> Result<Self> {
-        let (coarse, fine, eps) = super::resistance::head_meshes(head, &params)?;
-        Self::new(&coarse, &fine, eps, params, mu)
-    }
-
     /// The head's nearest-neighbour discretisation (body frame): the cached one, rebuilt if the
     /// public head fields were changed after construction.
     pub fn head_discretisation(&self) -> Result<Discretisation> {

@@ -108,25 +108,13 @@ pub struct GrayHancock {
 }
 
 impl LocalDrag for GrayHancock {
+    /// The hydrodynamics module's [`RftCoefficients::GrayHancock`]: the coefficients are
+    /// computed in one place.
     fn coefficients(&self, radius_m: f64, mu: f64) -> Result<Drag> {
-        if mu.is_nan() || mu <= 0.0 {
-            return Err(Error::param("viscosity_pa_s", mu, "must be positive"));
+        RftCoefficients::GrayHancock {
+            wavelength_m: self.wavelength_m,
         }
-        if radius_m.is_nan() || radius_m <= 0.0 {
-            return Err(Error::param("radius_m", radius_m, "must be positive"));
-        }
-        let l = (2.0 * self.wavelength_m / radius_m).ln();
-        if l.is_nan() || l <= 0.5 {
-            return Err(Error::param(
-                "radius_m",
-                radius_m,
-                "Gray–Hancock needs ln(2λ/a) > ½: the filament is not slender",
-            ));
-        }
-        Ok(Drag {
-            normal_pa_s: 4.0 * PI * mu / (l + 0.5),
-            tangential_pa_s: 2.0 * PI * mu / (l - 0.5),
-        })
+        .coefficients(radius_m, mu)
     }
 }
 

@@ -22,6 +22,11 @@ use crate::limits;
 use crate::units::um;
 use serde::{Deserialize, Serialize};
 
+/// Length of the paper's normal flagellum (m), on which it places N = 100 dynein nodes: the
+/// reference for the motor density `axoneme.dynein_nodes / REFERENCE_FLAGELLUM_LENGTH_M` (the
+/// switch-point beat, [`crate::beat::switch_point`]) and for the tail-scaled activation envelope.
+pub const REFERENCE_FLAGELLUM_LENGTH_M: f64 = 55e-6;
+
 /// Outline family of the head in its face (x–y) view.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -482,8 +487,7 @@ impl CellParams {
             ));
         }
         // The switch-point beat keeps the paper's motor density: N·L/55 µm nodes on this tail.
-        let implied = a.dynein_nodes as f64 * um(tail_um)
-            / crate::beat::switch_point::REFERENCE_FLAGELLUM_LENGTH_M;
+        let implied = a.dynein_nodes as f64 * um(tail_um) / REFERENCE_FLAGELLUM_LENGTH_M;
         limits::FLAGELLUM_NODES.check("axoneme.dynein_nodes", a.dynein_nodes, implied.round())?;
         let mut seen = vec![false; a.doublets + 1];
         for &d in &a.group_three {

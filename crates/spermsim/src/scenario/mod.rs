@@ -30,17 +30,24 @@
 //! The library reads no files: the caller parses the config and the waveform CSV and passes a
 //! [`ScenarioSpec`].
 
+pub mod beat_config;
 pub mod limits;
 pub mod sections;
+pub mod simulate;
+
+pub use simulate::{Outcome, SwimPath, BEAT_SAMPLES};
+
+pub use beat_config::{
+    build_model, build_model_with, elastohydrodynamic_default, BeatConfig, BeatContext,
+    ElastohydrodynamicParams, WaveformCsvConfig,
+};
 
 pub use sections::{
-    BoundaryKind, BoundarySection, CellScales, FluidSection, HeadResistance, HeadSection,
+    BoundaryKind, BoundarySection, CellScales, Fluid, FluidSection, HeadResistance, HeadSection,
     HydroMethod, HydroSection, PivotKind, RftLaw, RunMode, RunSection,
 };
 
-use crate::beat::{
-    build_model_with, sample_period, BeatConfig, BeatContext, BeatModel, MeasuredWaveform,
-};
+use crate::beat::{sample_period, BeatModel, MeasuredWaveform};
 use crate::error::{Error, Result};
 use crate::geometry::cell::{flagellum_base, head_centroid_in_profile, CellGeometry, NECK_GAP_M};
 use crate::geometry::{geodesic_sphere, HeadProfile, MeshOptions, PartKind, TriMesh};
@@ -66,10 +73,6 @@ pub const LENGTH_RATIO_RANGE: (f64, f64) = (0.5, 2.0);
 /// Largest distance (m) of a measured waveform's base from the neck of the simulated head, and
 /// the arclength from the base within which nodes may touch the head.
 pub const BASE_TOLERANCE_M: f64 = 0.5e-6;
-
-/// Wavelength in the RFT coefficients' logarithm when `hydro.wavelength_um` is not given (µm):
-/// one wavelength on the normal 55 µm flagellum ([`crate::hydro::rft::DEFAULT_WAVELENGTH_M`]).
-pub const DEFAULT_WAVELENGTH_UM: f64 = 55.0;
 
 /// Where the beat comes from.
 #[derive(Debug, Clone)]
@@ -173,6 +176,9 @@ pub struct Scenario {
     pub initial_position: DVec3,
     /// The head as the wall contact and the crossing check see it (with walls only).
     pub contact_body: Option<ContactBody>,
+    /// The beat frequency the input prescribes (Hz; `None` for the elastohydrodynamic beat,
+    /// whose frequency emerges): the sanity checks compare the measured one with it.
+    pub configured_frequency_hz: Option<f64>,
 }
 
 impl std::fmt::Debug for Scenario {
@@ -188,25 +194,13 @@ impl std::fmt::Debug for Scenario {
     }
 }
 
-fn positive(key: &str, v: f64, what: &str) -> Result<f64> {
-    if v.is_finite() && v > 0.0 {
-        Ok(v)
-    } else {
-        Err(Error::param(key, v, what))
-    }
-}
-
 impl Scenario {
     /// Assemble and check the scenario of `spec`. Errors name the user-facing key
     /// (`head.radius_um`, `hydro.cn_pa_s`, `beat.path`, `run.steps_per_period`, …).
     pub fn build(spec: &ScenarioSpec) -> Result<Scenario> {
         let cell = &spec.cell;
         cell.validate()?;
-        let mu = positive(
-            "fluid.viscosity_pa_s",
-            spec.viscosity_pa_s,
-            "must be a positive viscosity (Pa·s)",
-        )?;
+        let mu = Fluid::named(spec.viscosity_pa_s, "fluid.viscosity_pa_s")?.viscosity_pa_s();
         // `[hydro] force_points` overrides the head discretisation's force points.
         let stokeslet = StokesletParams {
             force_points: spec
@@ -245,6 +239,11 @@ impl Scenario {
 
         // The beat, and where its centreline sits in the body frame.
         let mut warnings = Vec::new();
+        // The frequency the input prescribes, for the sanity check of the measured beat.
+        let configured_frequency_hz = match &spec.beat {
+            BeatSource::Config(c) => c.configured_frequency_hz(),
+            BeatSource::Measured(w) => w.period().map(|p| 1.0 / p),
+        };
         let (beat, offset): (Box<dyn BeatModel>, DVec3) =
             match &spec.beat {
                 BeatSource::Config(BeatConfig::WaveformCsv(_)) => return Err(Error::Unsupported(
@@ -361,6 +360,9 @@ impl Scenario {
             spec.hydro.method,
             beat.arclengths().len(),
         )?;
+        if !boundary.is_unbounded() {
+            limits::check_bounded(params.duration_s, beat.period().unwrap_or(f64::NAN))?;
+        }
 
         let (head_mass, tail_mass) = masses(cell, head_body)?;
         let mass_kg = head_mass + tail_mass * beat.length() / tail_length;
@@ -383,6 +385,7 @@ impl Scenario {
             boundary,
             initial_position,
             contact_body,
+            configured_frequency_hz,
         })
     }
 
@@ -692,7 +695,7 @@ fn hydrodynamics(
             }
             um(w)
         }
-        None => um(DEFAULT_WAVELENGTH_UM),
+        None => um(crate::hydro::rft::DEFAULT_WAVELENGTH_UM),
     };
     Ok(match h.method {
         HydroMethod::Rft => {

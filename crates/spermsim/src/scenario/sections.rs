@@ -48,32 +48,73 @@ pub struct FluidSection {
 }
 
 impl FluidSection {
-    /// The viscosity this table asks for (Pa·s): `viscosity_pa_s`, the saline viscosity at
-    /// `temperature_c` ([`crate::swim::fluid::saline_viscosity_pa_s`]), or saline at 25 °C.
-    pub fn viscosity_pa_s(&self) -> Result<f64> {
+    /// The fluid this table asks for: `viscosity_pa_s`, the saline viscosity at
+    /// `temperature_c` ([`crate::swim::fluid::saline_viscosity_pa_s`]), or saline at 25 °C;
+    /// errors name `fluid.viscosity_pa_s` or `fluid.temperature_c`.
+    pub fn fluid(&self) -> Result<Fluid> {
         match (self.viscosity_pa_s, self.temperature_c) {
             (Some(_), Some(t)) => Err(Error::param(
                 "fluid.temperature_c",
                 t,
                 "give either `fluid.viscosity_pa_s` or `fluid.temperature_c`, not both",
             )),
-            (Some(v), None) => {
-                if v.is_finite() && v > 0.0 && v <= MAX_VISCOSITY_PA_S {
-                    Ok(v)
-                } else {
-                    Err(Error::param(
-                        "fluid.viscosity_pa_s",
-                        v,
-                        format!(
-                            "must be a positive viscosity (Pa·s), at most {MAX_VISCOSITY_PA_S:e} \
-                             (a thousand times honey)"
-                        ),
-                    ))
-                }
-            }
-            (None, Some(t)) => crate::swim::fluid::saline_viscosity_pa_s(t),
-            (None, None) => Ok(crate::units::SALINE_VISCOSITY_PA_S),
+            (Some(v), None) => Fluid::named(v, "fluid.viscosity_pa_s"),
+            (None, Some(t)) => Fluid::named(
+                crate::swim::fluid::saline_viscosity_pa_s(t)?,
+                "fluid.temperature_c",
+            ),
+            (None, None) => Ok(Fluid::SALINE),
         }
+    }
+
+    /// The viscosity of [`FluidSection::fluid`] (Pa·s).
+    pub fn viscosity_pa_s(&self) -> Result<f64> {
+        Ok(self.fluid()?.viscosity_pa_s())
+    }
+}
+
+/// The fluid the cell swims in, validated once: a Newtonian viscosity, positive, finite and at
+/// most [`MAX_VISCOSITY_PA_S`]. Its field is private, so a `Fluid` is valid wherever it is
+/// passed; `spermsim run`, `beat`, `resistance`, the study and sweeps all make theirs here, with
+/// the one limit. (A medium with more properties — viscoelastic, a mucus — would extend this
+/// type rather than add another.)
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Fluid {
+    viscosity_pa_s: f64,
+}
+
+impl Fluid {
+    /// Saline at 25 °C ([`crate::units::SALINE_VISCOSITY_PA_S`]), the paper's medium.
+    pub const SALINE: Fluid = Fluid {
+        viscosity_pa_s: crate::units::SALINE_VISCOSITY_PA_S,
+    };
+
+    /// A fluid of viscosity `viscosity_pa_s`; an error names `viscosity_pa_s`.
+    pub fn new(viscosity_pa_s: f64) -> Result<Fluid> {
+        Fluid::named(viscosity_pa_s, "viscosity_pa_s")
+    }
+
+    /// A fluid of viscosity `viscosity_pa_s` (Pa·s); an error names `key`, the user's key or
+    /// option (`fluid.viscosity_pa_s`, `--viscosity`).
+    pub fn named(viscosity_pa_s: f64, key: &str) -> Result<Fluid> {
+        let v = viscosity_pa_s;
+        if v.is_finite() && v > 0.0 && v <= MAX_VISCOSITY_PA_S {
+            Ok(Fluid { viscosity_pa_s: v })
+        } else {
+            Err(Error::param(
+                key,
+                v,
+                format!(
+                    "must be a positive viscosity (Pa·s), at most {MAX_VISCOSITY_PA_S:e} \
+                     (a thousand times honey)"
+                ),
+            ))
+        }
+    }
+
+    /// Viscosity μ (Pa·s).
+    pub fn viscosity_pa_s(self) -> f64 {
+        self.viscosity_pa_s
     }
 }
 

@@ -40,12 +40,13 @@ pub use sensitivity::{
 };
 
 use crate::analysis::casa::{measure_continuous, CasaOptions, CasaOutcome, View};
-use crate::beat::{beat_measures, sample_period, BeatConfig, BeatMeasures, BeatModel};
+use crate::beat::{beat_measures, sample_period, BeatMeasures, BeatModel};
 use crate::error::{Error, Result};
 use crate::predict::{
     direct_simulation, simulate_population, CellPath, DirectOptions, DirectPath, NoiseModel,
     PolyFit, PopulationParams, WaveformGrid,
 };
+use crate::scenario::BeatConfig;
 use crate::swim::{
     progression_axis, swim_measures, swimming_frame_amplitude_m, MeasureInputs, Mode, Pose,
     RunParams, Screw, SwimMeasures, Trajectory,

@@ -8,9 +8,9 @@
 //! (size, shape, asymmetry, taper) reaches the fluid through its own resistance matrix and its
 //! own mass.
 
-use crate::beat::BeatConfig;
 use crate::error::{Error, Result};
 use crate::hydro::StokesletParams;
+use crate::scenario::BeatConfig;
 use crate::scenario::{
     BeatSource, HeadSection, HydroMethod, HydroSection, RunSection, Scenario, ScenarioSpec,
 };
@@ -44,7 +44,7 @@ impl Default for ModelOptions {
             viscosity_pa_s: crate::units::SALINE_VISCOSITY_PA_S,
             beat: BeatConfig::default(),
             stokeslet: StokesletParams::default(),
-            rft_wavelength_um: 55.0,
+            rft_wavelength_um: crate::hydro::rft::DEFAULT_WAVELENGTH_UM,
         }
     }
 }

@@ -22,9 +22,9 @@
 
 use super::model::ModelOptions;
 use crate::analysis::casa::{measure_continuous, CasaOptions, CasaOutcome, View};
-use crate::beat::BeatConfig;
 use crate::error::{Error, Result};
 use crate::scenario::sections::{BoundaryKind, BoundarySection};
+use crate::scenario::BeatConfig;
 use crate::scenario::HydroMethod;
 use crate::scenario::Scenario;
 use crate::swim::bounded::{simulate, BoundarySummary, BoundedOptions};

@@ -36,9 +36,9 @@ use super::{
     in_model, predict_one, reach_on, score_input, swim_one, swim_with, waveform_grid, CellModel,
     HydroChoice, ModelOptions, PopulationResult, Prediction, Progress, Stage, StudyConfig, SwimOne,
 };
-use crate::beat::switch_point::REFERENCE_FLAGELLUM_LENGTH_M;
-use crate::beat::BeatConfig;
 use crate::error::{Error, Result};
+use crate::morphology::REFERENCE_FLAGELLUM_LENGTH_M;
+use crate::scenario::BeatConfig;
 use crate::swim::{progression_axis, Pose};
 use glam::DVec3;
 use rayon::prelude::*;
@@ -382,7 +382,7 @@ pub(super) fn run(b: &Baseline, progress: &(dyn Fn(Progress) + Sync)) -> Result<
     if full {
         let t0 = Clock::now();
         let mut opts = b.cfg.model.clone();
-        opts.beat = crate::beat::elastohydrodynamic_default();
+        opts.beat = crate::scenario::elastohydrodynamic_default();
         let (table1, notes) = model_variant(b, &opts, pop, &tick)?;
         variants.push(finish(
             b,

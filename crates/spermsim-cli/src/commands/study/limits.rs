@@ -11,7 +11,7 @@
 
 use super::{Args, DirectArg, SensitivityArg};
 use anyhow::{bail, Result};
-use spermsim::beat::BeatConfig;
+use spermsim::scenario::BeatConfig;
 use spermsim::study::{DirectScope, StudyConfig};
 
 /// Longest free-swimming run (s): the trajectory keeps every step (~64 B × 100 steps per beat

@@ -17,7 +17,7 @@ mod tables;
 use crate::export::output_dir::OutputDir;
 use anyhow::{anyhow, bail, Context, Result};
 use clap::{Args as ClapArgs, ValueEnum};
-use spermsim::beat::BeatConfig;
+use spermsim::scenario::BeatConfig;
 use spermsim::study::{
     run_study, DirectScope, HydroChoice, Progress, SensitivityScope, Stage, StudyConfig,
 };
@@ -261,7 +261,7 @@ pub fn config_from_args(a: &Args) -> Result<StudyConfig> {
     };
     cfg.model.beat = match (a.beat, &a.beat_file) {
         (BeatArg::SwitchPoint, None) => BeatConfig::default(),
-        (BeatArg::Elastohydrodynamic, None) => spermsim::beat::elastohydrodynamic_default(),
+        (BeatArg::Elastohydrodynamic, None) => spermsim::scenario::elastohydrodynamic_default(),
         (BeatArg::SwitchPoint, Some(_)) => {
             bail!("--beat-file: only with --beat elastohydrodynamic")
         }

@@ -20,7 +20,7 @@ use std::path::{Path, PathBuf};
 #[derive(Serialize)]
 struct SummaryConfig<'a> {
     hydro: String,
-    beat: &'a spermsim::beat::BeatConfig,
+    beat: &'a spermsim::scenario::BeatConfig,
     viscosity_pa_s: f64,
     duration_s: f64,
     steps_per_period: usize,
@@ -1299,8 +1299,8 @@ fn sensitivity_section(
     let _ = cfg;
 }
 
-fn beat_name(b: &spermsim::beat::BeatConfig) -> &'static str {
-    use spermsim::beat::BeatConfig::*;
+fn beat_name(b: &spermsim::scenario::BeatConfig) -> &'static str {
+    use spermsim::scenario::BeatConfig::*;
     match b {
         SwitchPoint(_) => "dynein switch-point",
         PlanarWave(_) => "planar-wave",
@@ -1415,7 +1415,7 @@ fn verdict(study: &StudyResult, cfg: &StudyConfig, m: &ModelResult, r: &Table1Ro
 /// The switch-point beat's activation envelope length (µm), or the default's.
 fn envelope_length_um(cfg: &StudyConfig) -> f64 {
     match &cfg.model.beat {
-        spermsim::beat::BeatConfig::SwitchPoint(p) => p.envelope_length_um,
+        spermsim::scenario::BeatConfig::SwitchPoint(p) => p.envelope_length_um,
         _ => spermsim::beat::switch_point::SwitchPointParams::default().envelope_length_um,
     }
 }

@@ -1,4 +1,10 @@
-//! The `[beat]` table of run configs: which model drives the flagellum and its parameters.
+//! The `[beat]` table of run configs: which model drives the flagellum and its parameters, and
+//! the one builder of a beat model from it.
+//!
+//! It lives here, beside the rest of a scenario's assembly, rather than in [`crate::beat`]:
+//! the elastohydrodynamic beat is built by [`crate::mechanics`], which itself uses the beat
+//! kinematics, so a builder inside `beat` would make `beat` and `mechanics` depend on each
+//! other. Here the dependencies point one way: `scenario` → `mechanics` → `beat`.
 //!
 //! ```toml
 //! [beat]
@@ -8,19 +14,19 @@
 //!
 //! For `model = "waveform_csv"` the keys are `path` (the CSV, relative to the config file) and
 //! `period_s`; the library never reads files, so [`build_model`] refuses that variant and the
-//! front end builds a [`super::MeasuredWaveform`] from the parsed rows.
+//! front end builds a [`crate::beat::MeasuredWaveform`] from the parsed rows.
 //!
 //! For `model = "elastohydrodynamic"` (keys: [`ElastohydrodynamicParams`]) the beat emerges from
 //! the active elastic rod of [`crate::mechanics`], run free swimming to its limit cycle in the
 //! fluid and with the head of the [`BeatContext`]; [`build_model`] uses saline and the head
 //! computed from its surface, [`build_model_with`] what the caller passes.
 
-use super::switch_point::{SwitchPoint, SwitchPointParams};
-use super::waves::{
+use crate::beat::switch_point::{SwitchPoint, SwitchPointParams};
+use crate::beat::waves::{
     ActivatedWave, ActivatedWaveParams, HelicalWave, HelicalWaveParams, PlanarWave,
     PlanarWaveParams,
 };
-use super::{flagellum_base, BeatModel};
+use crate::beat::{flagellum_base, BeatModel};
 use crate::error::{Error, Result};
 pub use crate::mechanics::{BeatContext, ElastohydrodynamicParams};
 use crate::CellParams;
