@@ -248,6 +248,10 @@ pub const MAX_HEAD_SIZE_UM: f64 = 1_000.0;
 /// this every speed is a rounding error of the one in water.
 pub const MAX_VISCOSITY_PA_S: f64 = 1e4;
 
+/// Largest coordinate of a start position or a wall (µm): 1 cm, far beyond any chamber, and
+/// small enough that a micrometre step keeps 10 significant digits.
+pub const MAX_POSITION_UM: f64 = 1.0e4;
+
 /// Format a byte count as B, KiB, MiB, GiB or TiB with three significant digits.
 pub fn format_bytes(bytes: f64) -> String {
     const UNITS: [&str; 6] = ["B", "KiB", "MiB", "GiB", "TiB", "PiB"];

@@ -204,12 +204,8 @@ pub fn compute(args: &Args) -> Result<(Resistance, Option<usize>, Option<f64>, S
         epsilon_ratio: args.epsilon_ratio,
         ..Default::default()
     };
-    if !(args.viscosity.is_finite() && args.viscosity > 0.0) {
-        bail!(
-            "--viscosity {}: must be a positive, finite viscosity in Pa·s",
-            args.viscosity
-        );
-    }
+    // The one fluid check and its one limit.
+    spermsim::scenario::Fluid::named(args.viscosity, "--viscosity").map_err(cli_err)?;
     if args.method == MethodArg::Stokeslet {
         // Before anything is built: a bad --points or --epsilon-ratio costs nothing.
         params.validate().map_err(cli_err)?;

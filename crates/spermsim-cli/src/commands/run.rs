@@ -484,7 +484,7 @@ pub fn load(path: &Path) -> Result<Setup> {
         hydro: cfg.hydro.clone(),
         stokeslet: StokesletParams::default(),
         run: cfg.run.clone(),
-        boundary: cfg.boundary.clone(),
+        boundary: cfg.boundary.boundary().map_err(lib)?,
     };
     let scenario = Scenario::build(&spec).map_err(lib)?;
 

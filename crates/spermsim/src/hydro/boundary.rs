@@ -41,20 +41,41 @@ pub enum Boundary {
 impl Boundary {
     /// Check the fields; errors name the config keys.
     pub fn validate(&self) -> Result<()> {
+        let limit = crate::limits::MAX_POSITION_UM;
+        let height = |z_m: f64| {
+            if z_m.is_finite() && z_m.abs() <= limit * 1e-6 {
+                Ok(())
+            } else {
+                Err(Error::param(
+                    "boundary.wall_z_um",
+                    z_m * 1e6,
+                    format!("must be a finite height (µm) within ±{limit:e}"),
+                ))
+            }
+        };
         match *self {
             Boundary::None => Ok(()),
-            Boundary::Wall { z_m } => finite("boundary.wall_z_um", z_m),
+            Boundary::Wall { z_m } => height(z_m),
             Boundary::Channel { z_m, depth_m } => {
-                finite("boundary.wall_z_um", z_m)?;
-                if !(depth_m.is_finite() && depth_m > 0.0) {
+                height(z_m)?;
+                if !(depth_m.is_finite() && depth_m > 0.0 && depth_m <= limit * 1e-6) {
                     return Err(Error::param(
                         "boundary.depth_um",
                         depth_m * 1e6,
-                        "the channel depth must be a positive number of µm",
+                        format!("must be a positive depth (µm), at most {limit:e}"),
                     ));
                 }
                 Ok(())
             }
+        }
+    }
+
+    /// Name as in configs (`none`, `wall`, `channel`).
+    pub fn kind(&self) -> &'static str {
+        match self {
+            Boundary::None => "none",
+            Boundary::Wall { .. } => "wall",
+            Boundary::Channel { .. } => "channel",
         }
     }
 
@@ -107,17 +128,6 @@ impl Boundary {
             }
         }
     }
-}
-
-fn finite(field: &str, v: f64) -> Result<()> {
-    if !v.is_finite() {
-        return Err(Error::param(
-            field,
-            v * 1e6,
-            "must be a finite height in µm",
-        ));
-    }
-    Ok(())
 }
 
 /// Discretisation of a channel's upper wall (see the module docs): a square patch in the

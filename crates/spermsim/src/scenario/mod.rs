@@ -102,8 +102,10 @@ pub struct ScenarioSpec {
     pub stokeslet: StokesletParams,
     /// `[run]`.
     pub run: RunSection,
-    /// `[boundary]`: no walls, one wall or a channel.
-    pub boundary: BoundarySection,
+    /// The walls of the fluid (SI; a run config's `[boundary]` table becomes one by
+    /// [`BoundarySection::boundary`], the near-wall study's surface by its own conversion):
+    /// no walls, one wall or a channel. Checked by [`Boundary::validate`].
+    pub boundary: Boundary,
 }
 
 impl ScenarioSpec {
@@ -118,7 +120,7 @@ impl ScenarioSpec {
             hydro: HydroSection::default(),
             stokeslet: StokesletParams::default(),
             run: RunSection::default(),
-            boundary: BoundarySection::default(),
+            boundary: Boundary::None,
         }
     }
 }
@@ -291,13 +293,14 @@ impl Scenario {
         }
         check_outside_head(beat.as_ref(), offset, cell, head_body)?;
 
-        let boundary = spec.boundary.boundary()?;
+        let boundary = spec.boundary;
+        boundary.validate()?;
         let initial_position = spec.run.initial_position_m()?;
         if !boundary.is_unbounded() {
             if spec.hydro.method != HydroMethod::Stokeslet {
                 return Err(Error::param(
                     "boundary.kind",
-                    spec.boundary.kind.as_str(),
+                    boundary.kind(),
                     "walls need hydro.method = \"stokeslet\": resistive-force theory has no \
                      wall correction (docs/boundaries.md)",
                 ));

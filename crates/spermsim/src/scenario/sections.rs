@@ -279,9 +279,7 @@ impl RunSection {
     }
 }
 
-/// Largest coordinate of a start position or a wall (µm): 1 cm, far beyond any chamber, and
-/// small enough that a micrometre step keeps 10 significant digits.
-pub const MAX_POSITION_UM: f64 = 1.0e4;
+pub use crate::limits::MAX_POSITION_UM;
 
 /// `[boundary] kind`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
@@ -342,17 +340,10 @@ impl BoundarySection {
         if let (BoundaryKind::None | BoundaryKind::Wall, Some(d)) = (self.kind, self.depth_um) {
             return only("boundary.depth_um", d, "\"channel\"");
         }
-        let z = self.wall_z_um.unwrap_or(0.0);
-        if !(z.is_finite() && z.abs() <= MAX_POSITION_UM) {
-            return Err(Error::param(
-                "boundary.wall_z_um",
-                z,
-                format!("must be a finite height (µm) within ±{MAX_POSITION_UM:e}"),
-            ));
-        }
+        let z_m = self.wall_z_um.unwrap_or(0.0) * 1e-6;
         let b = match self.kind {
             BoundaryKind::None => Boundary::None,
-            BoundaryKind::Wall => Boundary::Wall { z_m: z * 1e-6 },
+            BoundaryKind::Wall => Boundary::Wall { z_m },
             BoundaryKind::Channel => {
                 let d = self.depth_um.ok_or_else(|| {
                     Error::param(
@@ -361,19 +352,13 @@ impl BoundarySection {
                         "needs `boundary.depth_um` (the distance between the walls, µm)",
                     )
                 })?;
-                if !(d.is_finite() && d > 0.0 && d <= MAX_POSITION_UM) {
-                    return Err(Error::param(
-                        "boundary.depth_um",
-                        d,
-                        format!("must be a positive depth (µm), at most {MAX_POSITION_UM:e}"),
-                    ));
-                }
                 Boundary::Channel {
-                    z_m: z * 1e-6,
+                    z_m,
                     depth_m: d * 1e-6,
                 }
             }
         };
+        // The numbers are checked once, by the boundary itself, with its one limit.
         b.validate()?;
         Ok(b)
     }

@@ -52,13 +52,7 @@ impl Default for ModelOptions {
 impl ModelOptions {
     /// Check the fields; errors name the option.
     pub fn validate(&self) -> Result<()> {
-        if !(self.viscosity_pa_s.is_finite() && self.viscosity_pa_s > 0.0) {
-            return Err(Error::param(
-                "viscosity_pa_s",
-                self.viscosity_pa_s,
-                "must be a positive viscosity (Pa·s)",
-            ));
-        }
+        crate::scenario::Fluid::new(self.viscosity_pa_s)?;
         if !(self.rft_wavelength_um.is_finite() && self.rft_wavelength_um > 0.0) {
             return Err(Error::param(
                 "rft_wavelength_um",

@@ -23,7 +23,7 @@
 use super::model::ModelOptions;
 use crate::analysis::casa::{measure_continuous, CasaOptions, CasaOutcome, View};
 use crate::error::{Error, Result};
-use crate::scenario::sections::{BoundaryKind, BoundarySection};
+use crate::hydro::Boundary;
 use crate::scenario::BeatConfig;
 use crate::scenario::HydroMethod;
 use crate::scenario::Scenario;
@@ -38,7 +38,8 @@ use std::f64::consts::TAU;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Instant as Clock;
 
-/// The surface the cells swim near.
+/// The surface the cells swim near: the study's choice among the fluid's boundaries (its lower
+/// wall always at z = 0).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 #[serde(tag = "kind", rename_all = "snake_case")]
 pub enum Surface {
@@ -49,6 +50,17 @@ pub enum Surface {
         /// Depth (m).
         depth_m: f64,
     },
+}
+
+impl Surface {
+    /// The fluid's boundary (SI, as a run config's `[boundary]` gives it): the one type every
+    /// scenario is built with, and checked by.
+    pub fn boundary(self) -> Boundary {
+        match self {
+            Surface::Wall => Boundary::Wall { z_m: 0.0 },
+            Surface::Channel { depth_m } => Boundary::Channel { z_m: 0.0, depth_m },
+        }
+    }
 }
 
 /// Everything the near-wall study needs; [`NearWallConfig::default`] is the 15 presets 10 µm
@@ -160,8 +172,8 @@ impl NearWallConfig {
                 "the study needs at least one cell",
             ));
         }
+        crate::scenario::Fluid::new(self.viscosity_pa_s)?;
         for (name, v) in [
-            ("viscosity_pa_s", self.viscosity_pa_s),
             ("start_height_um", self.start_height_m * 1e6),
             ("direct_s", self.direct_s),
             ("prediction_s", self.prediction_s),
@@ -174,10 +186,16 @@ impl NearWallConfig {
                 return Err(Error::param(name, v, "must be positive"));
             }
         }
+        // The boundary's own check, with its one limit; the study's option is `depth_um`.
+        self.surface.boundary().validate().map_err(|e| match e {
+            Error::InvalidParameter { field, value, why } => Error::InvalidParameter {
+                field: field.trim_start_matches("boundary.").to_string(),
+                value,
+                why,
+            },
+            other => other,
+        })?;
         if let Surface::Channel { depth_m } = self.surface {
-            if !(depth_m.is_finite() && depth_m > 0.0) {
-                return Err(Error::param("depth_um", depth_m * 1e6, "must be positive"));
-            }
             if self.start_height_m >= depth_m {
                 return Err(Error::param(
                     "start_height_um",
@@ -210,21 +228,6 @@ impl NearWallConfig {
             pitches_rad: self.pitches_rad.clone(),
             rolls_rad: (0..n).map(|k| TAU * k as f64 / n as f64).collect(),
             roll_periodic: true,
-        }
-    }
-
-    fn boundary_section(&self) -> BoundarySection {
-        match self.surface {
-            Surface::Wall => BoundarySection {
-                kind: BoundaryKind::Wall,
-                wall_z_um: Some(0.0),
-                depth_um: None,
-            },
-            Surface::Channel { depth_m } => BoundarySection {
-                kind: BoundaryKind::Channel,
-                wall_z_um: Some(0.0),
-                depth_um: Some(depth_m * 1e6),
-            },
         }
     }
 
@@ -450,7 +453,7 @@ fn build(cell: &CellParams, cfg: &NearWallConfig) -> Result<Scenario> {
     };
     let mut spec = opts.spec(cell);
     spec.hydro.force_points = Some(cfg.force_points);
-    spec.boundary = cfg.boundary_section();
+    spec.boundary = cfg.surface.boundary();
     spec.run.initial_position_um = [0.0, 0.0, cfg.start_height_m * 1e6];
     Scenario::build(&spec)
 }

@@ -201,10 +201,14 @@ pub fn viscosity_from_args(a: &Args) -> Result<Option<f64>> {
         ));
     }
     if let Some(v) = a.viscosity_mpa_s {
-        if !(v.is_finite() && v > 0.0 && v <= 1e6) {
-            bail!("--viscosity-mpa-s {v}: must be a positive viscosity up to 1e6 mPa·s");
-        }
-        return Ok(Some(v * 1e-3));
+        // The one fluid check and its one limit, in the option's unit.
+        let fluid = spermsim::scenario::Fluid::new(v * 1e-3).map_err(|_| {
+            anyhow!(
+                "--viscosity-mpa-s {v}: must be a positive viscosity up to {:e} mPa·s",
+                spermsim::limits::MAX_VISCOSITY_PA_S * 1e3
+            )
+        })?;
+        return Ok(Some(fluid.viscosity_pa_s()));
     }
     Ok(None)
 }
