@@ -1,4 +1,4 @@
-//! Load response of the active flagellum (`mechanics::load_response`): for the 15 presets and
+//! Load response of the active flagellum (`scenario::load_response`): for the 15 presets and
 //! viscosity ×1, ×2, ×5, ×10 of saline, the emergent beat frequency, amplitudes, wavelength and
 //! swimming speed, as a Markdown table, with the wall time.
 //!
@@ -6,11 +6,9 @@
 //! calibrated curvature control (sliding force); `prescribed`: the travelling switch at 15 Hz
 //! (frequency imposed); `local`: the local-moment curvature control of the first calibration.
 
-use spermsim::mechanics::{
-    load_response, markdown_table, LoadResponseOptions, DEFAULT_LOCAL_CURVATURE_CONTROL,
-    DEFAULT_TRAVELLING,
-};
+use spermsim::mechanics::{DEFAULT_LOCAL_CURVATURE_CONTROL, DEFAULT_TRAVELLING};
 use spermsim::morphology::presets;
+use spermsim::scenario::{load_response, markdown_table, LoadResponseOptions};
 use std::time::Instant;
 
 fn main() -> spermsim::Result<()> {

@@ -54,14 +54,12 @@ pub mod bdf;
 pub mod config;
 pub mod emergent;
 pub mod emergent3d;
-pub mod load;
 pub mod rod3d;
 
 pub use config::{BeatContext, Control, ElastohydrodynamicParams, Feedback, RodKind};
 
 pub use emergent::{limit_cycle, CycleOptions, EmergentBeat, LimitCycle};
 pub use emergent3d::{limit_cycle_3d, EmergentBeat3d, LimitCycle3d};
-pub use load::{load_response, markdown_table, LoadResponseOptions, LoadResponseRow};
 
 use crate::error::{Error, Result};
 use crate::hydro::{

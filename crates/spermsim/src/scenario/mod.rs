@@ -32,9 +32,11 @@
 
 pub mod beat_config;
 pub mod limits;
+pub mod load;
 pub mod sections;
 pub mod simulate;
 
+pub use load::{load_response, markdown_table, LoadResponseOptions, LoadResponseRow};
 pub use simulate::{Outcome, SwimPath, BEAT_SAMPLES};
 
 pub use beat_config::{

@@ -417,7 +417,7 @@ pub struct StudyResult {
     /// Table 1 analog, in model order.
     pub table1: Vec<Table1Row>,
     /// The elastohydrodynamic load-response table, if asked for.
-    pub load_response: Option<Vec<crate::mechanics::LoadResponseRow>>,
+    pub load_response: Option<Vec<crate::scenario::LoadResponseRow>>,
     /// The conclusions under the sensitivity variants and further seeds, if asked for.
     pub sensitivity: Option<SensitivityResult>,
     /// Wall time of each stage (s).
@@ -601,11 +601,11 @@ pub fn run_study(cfg: &StudyConfig, progress: &(dyn Fn(Progress) + Sync)) -> Res
                     done: 0,
                     total: 1,
                 });
-                let opts = crate::mechanics::LoadResponseOptions {
+                let opts = crate::scenario::LoadResponseOptions {
                     base_viscosity_pa_s: cfg.model.viscosity_pa_s,
                     ..Default::default()
                 };
-                let r = crate::mechanics::load_response(&cfg.cells, factors, &opts);
+                let r = crate::scenario::load_response(&cfg.cells, factors, &opts);
                 progress(Progress {
                     stage: Stage::LoadResponse,
                     done: 1,

@@ -148,7 +148,7 @@ struct Summary<'a> {
     table1: &'a [Table1Row],
     paper_comparison: PaperComparison,
     clamped_normal: ClampedSummary,
-    load_response: Option<&'a Vec<spermsim::mechanics::LoadResponseRow>>,
+    load_response: Option<&'a Vec<spermsim::scenario::LoadResponseRow>>,
     sensitivity: Option<&'a SensitivityResult>,
 }
 
@@ -792,7 +792,7 @@ pub fn report_markdown(
              shortest do not beat: \"no beat\"), and rows marked as not settled did not reach a \
              limit cycle.\n"
         );
-        s.push_str(&spermsim::mechanics::markdown_table(rows));
+        s.push_str(&spermsim::scenario::markdown_table(rows));
         let _ = writeln!(s);
     }
 

@@ -4,14 +4,20 @@
 //! Why: with a prescribed beat a bigger head, a shorter tail or a more viscous medium cannot
 //! change the waveform; here they do (paper §6.3: short tails beat at lower frequency and
 //! amplitude, large heads "offload the tail"). Each run is [`limit_cycle`] of the free-swimming
-//! rod of [`RodConfig::for_cell`] with the cell's head from its surface
-//! ([`HeadDrag::from_head_surface`], computed once per cell in saline and scaled linearly with
-//! μ — Stokes drag is linear in the viscosity). Runs are independent, so they go in parallel
-//! (rayon).
+//! rod of [`RodConfig::for_cell`] with the head of the cell's [`Scenario`] (the head resistance
+//! every other method sees, computed once per cell at the base viscosity and scaled linearly
+//! with μ — Stokes drag is linear in the viscosity). Runs are independent, so they go in
+//! parallel (rayon).
+//!
+//! It lives in `scenario`, not in [`crate::mechanics`], because it asks a scenario for the
+//! head: `scenario` depends on `mechanics`, never the other way.
 
-use super::config::initial_perturbation;
-use super::{limit_cycle, CycleOptions, Dynein, HeadDrag, RodConfig, DEFAULT_CURVATURE_CONTROL};
+use super::{Fluid, Scenario, ScenarioSpec};
 use crate::error::{Error, Result};
+use crate::mechanics::config::initial_perturbation;
+use crate::mechanics::{
+    limit_cycle, CycleOptions, Dynein, HeadDrag, RodConfig, DEFAULT_CURVATURE_CONTROL,
+};
 use crate::units::SALINE_VISCOSITY_PA_S;
 use crate::CellParams;
 use rayon::prelude::*;
@@ -82,9 +88,16 @@ pub fn load_response(
         return Err(Error::param("viscosity_factors", f, "must be positive"));
     }
     let mu0 = opts.base_viscosity_pa_s;
+    let fluid = Fluid::named(mu0, "base_viscosity_pa_s")?;
     let heads = cells
         .par_iter()
-        .map(|(_, c)| HeadDrag::from_head_surface(c, mu0))
+        .map(|(_, c)| {
+            let mut spec = ScenarioSpec::for_cell(c.clone());
+            spec.viscosity_pa_s = fluid.viscosity_pa_s();
+            let sc = Scenario::build(&spec)?;
+            // The head's resistance about the point the rod's frame calls the origin.
+            HeadDrag::for_cell(c, &sc.head_resistance.about(sc.offset))
+        })
         .collect::<Result<Vec<_>>>()?;
     let jobs: Vec<(usize, f64)> = (0..cells.len())
         .flat_map(|i| viscosity_factors.iter().map(move |&f| (i, f)))
