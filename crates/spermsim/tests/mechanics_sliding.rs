@@ -3,13 +3,14 @@
 //! its `[beat]` configuration (docs/mechanics.md, "Sliding-force curvature control").
 
 use spermsim::mechanics::{
-    distal_moment, limit_cycle, load_response, markdown_table, Base, CycleOptions, Drag, Dynein,
-    ElastohydrodynamicParams, Feedback, Filament, HeadDrag, LimitCycle, LoadResponseOptions,
-    RodConfig, Simulation, StepOptions, DEFAULT_CURVATURE_CONTROL, DEFAULT_LOCAL_CURVATURE_CONTROL,
-    DEFAULT_SLIDING_CONTROL,
+    distal_moment, limit_cycle, Base, CycleOptions, Drag, Dynein, ElastohydrodynamicParams,
+    Feedback, Filament, HeadDrag, LimitCycle, RodConfig, Simulation, StepOptions,
+    DEFAULT_CURVATURE_CONTROL, DEFAULT_LOCAL_CURVATURE_CONTROL, DEFAULT_SLIDING_CONTROL,
 };
 use spermsim::morphology::preset;
-use spermsim::scenario::{build_model, BeatConfig};
+use spermsim::scenario::{
+    build_model, load_response, markdown_table, BeatConfig, LoadResponseOptions,
+};
 use spermsim::units::SALINE_VISCOSITY_PA_S;
 
 const N: usize = 100;

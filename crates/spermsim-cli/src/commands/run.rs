@@ -593,7 +593,7 @@ fn write_free(setup: &Setup, dir: &Path, traj: &Trajectory, outcome: &Outcome) -
         spermsim_version: env!("CARGO_PKG_VERSION"),
         seed: setup.resolved.run.seed,
         config: clone_resolved(&setup.resolved),
-        measures: outcome.measures.clone(),
+        measures: outcome.measures,
         casa,
         casa_3d,
         screw: Some(traj.screw),

@@ -40,7 +40,7 @@ use super::{
 };
 use crate::beat::{flagellum_base, BeatModel};
 use crate::error::{Error, Result};
-use crate::hydro::{head_resistance, Resistance, StokesletParams};
+use crate::hydro::Resistance;
 use crate::CellParams;
 use serde::{Deserialize, Serialize};
 
@@ -491,7 +491,7 @@ impl ElastohydrodynamicParams {
         let mu = self.viscosity(ctx)?;
         let r = match &ctx.head_resistance {
             Some(r) => *r,
-            None => head_resistance(&cell.head, &StokesletParams::default(), mu)?.resistance,
+            None => super::head_surface_resistance(cell, mu)?,
         };
         let planar = RodConfig::for_cell(
             cell,

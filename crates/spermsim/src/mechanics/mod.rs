@@ -116,6 +116,23 @@ impl LocalDrag for GrayHancock {
     }
 }
 
+/// The 6×6 resistance of `cell`'s own head surface about its centroid in a fluid of viscosity
+/// `viscosity_pa_s` ([`head_resistance`] with the default regularised-Stokeslet parameters,
+/// ≈ 1 s per head): the head a rod feels when no scenario passes its own (a scenario passes the
+/// head it simulates, [`BeatContext::head_resistance`]). The one place the planar and the 3D
+/// rod build it.
+pub fn head_surface_resistance(cell: &CellParams, viscosity_pa_s: f64) -> Result<Resistance> {
+    Ok(head_resistance(&cell.head, &StokesletParams::default(), viscosity_pa_s)?.resistance)
+}
+
+/// The cheaper fallback of both rods: the exact ellipsoid ([`exact_ellipsoid`],
+/// Oberbeck/Jeffery) of the head's length, width and thickness, about its centre.
+pub fn head_ellipsoid_resistance(cell: &CellParams, viscosity_pa_s: f64) -> Result<Resistance> {
+    let h = &cell.head;
+    let axes = glam::DVec3::new(h.length_um, h.width_um, h.thickness_um) * 0.5e-6;
+    exact_ellipsoid(axes, viscosity_pa_s)
+}
+
 /// The discretised flagellum (SI).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Filament {
@@ -287,17 +304,14 @@ impl HeadDrag {
     /// ([`crate::hydro::head_resistance`] with the default regularised-Stokeslet parameters,
     /// ≈ 1 s per head): the real head shape, so presets F–K differ from A.
     pub fn from_head_surface(cell: &CellParams, viscosity_pa_s: f64) -> Result<Self> {
-        let r = head_resistance(&cell.head, &StokesletParams::default(), viscosity_pa_s)?;
-        HeadDrag::for_cell(cell, &r.resistance)
+        HeadDrag::for_cell(cell, &head_surface_resistance(cell, viscosity_pa_s)?)
     }
 
     /// The cheaper fallback: the exact ellipsoid ([`exact_ellipsoid`], Oberbeck/Jeffery) of
     /// the head's length, width and thickness, centred on its centroid, placed as
     /// [`HeadDrag::for_cell`] does. Same-size heads of different shape (F–K) coincide here.
     pub fn ellipsoid_of_head(cell: &CellParams, viscosity_pa_s: f64) -> Result<Self> {
-        let h = &cell.head;
-        let axes = glam::DVec3::new(h.length_um, h.width_um, h.thickness_um) * 0.5e-6;
-        HeadDrag::for_cell(cell, &exact_ellipsoid(axes, viscosity_pa_s)?)
+        HeadDrag::for_cell(cell, &head_ellipsoid_resistance(cell, viscosity_pa_s)?)
     }
 
     /// The same head in a fluid `factor` times as viscous (Stokes drag is linear in μ).

@@ -47,7 +47,7 @@
 use super::bdf::{Bdf2, BdfOptions, BdfStats, ImplicitSystem};
 use super::{Dynein, EnergyLedger, Filament, StepOptions};
 use crate::error::{Error, Result};
-use crate::hydro::{exact_ellipsoid, head_resistance, Resistance, StokesletParams};
+use crate::hydro::Resistance;
 use crate::morphology::CellParams;
 use glam::{DMat3, DQuat, DVec3};
 use std::cell::RefCell;
@@ -103,17 +103,18 @@ impl HeadDrag3d {
         })
     }
 
-    /// The head of `cell` from its surface ([`head_resistance`], default parameters).
+    /// The head of `cell` from its surface ([`super::head_surface_resistance`]).
     pub fn from_head_surface(cell: &CellParams, viscosity_pa_s: f64) -> Result<Self> {
-        let r = head_resistance(&cell.head, &StokesletParams::default(), viscosity_pa_s)?;
-        HeadDrag3d::for_cell(cell, &r.resistance)
+        HeadDrag3d::for_cell(cell, &super::head_surface_resistance(cell, viscosity_pa_s)?)
     }
 
-    /// The exact ellipsoid of the head's length, width and thickness ([`exact_ellipsoid`]).
+    /// The exact ellipsoid of the head's length, width and thickness
+    /// ([`super::head_ellipsoid_resistance`]).
     pub fn ellipsoid_of_head(cell: &CellParams, viscosity_pa_s: f64) -> Result<Self> {
-        let h = &cell.head;
-        let axes = DVec3::new(h.length_um, h.width_um, h.thickness_um) * 0.5e-6;
-        HeadDrag3d::for_cell(cell, &exact_ellipsoid(axes, viscosity_pa_s)?)
+        HeadDrag3d::for_cell(
+            cell,
+            &super::head_ellipsoid_resistance(cell, viscosity_pa_s)?,
+        )
     }
 }
 

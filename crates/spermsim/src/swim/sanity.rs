@@ -163,6 +163,33 @@ pub fn check_run(traj: &Trajectory, m: &SwimMeasures, configured_hz: Option<f64>
     w
 }
 
+/// Loud warnings about a run near walls ([`crate::swim::bounded`]): a non-finite pose or
+/// velocity, a speed above [`MAX_SPEED_M_S`].
+pub fn check_bounded_run(run: &crate::swim::bounded::BoundedRun) -> Vec<String> {
+    let mut w = Vec::new();
+    if let Some(k) =
+        run.poses.iter().zip(&run.velocity).position(|(p, v)| {
+            !(p.position.is_finite() && p.orientation.is_finite() && v.is_finite())
+        })
+    {
+        w.push(format!(
+            "non-finite pose or velocity at t = {} s (sample {k}): a numerical failure; do not \
+             use this run",
+            run.t[k]
+        ));
+    }
+    let vmax = run.velocity.iter().map(|v| v.length()).fold(0.0, f64::max);
+    if vmax > MAX_SPEED_M_S {
+        w.push(format!(
+            "the head moves at up to {:.0} µm/s, above {:.0} µm/s: check the beat and the \
+             discretisation",
+            vmax * 1e6,
+            MAX_SPEED_M_S * 1e6
+        ));
+    }
+    w
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -201,31 +228,4 @@ mod tests {
         let w = check_beat(&nan, Some(20.0));
         assert!(w[0].contains("max_amplitude_um = NaN"), "{w:?}");
     }
-}
-
-/// Loud warnings about a run near walls ([`crate::swim::bounded`]): a non-finite pose or
-/// velocity, a speed above [`MAX_SPEED_M_S`].
-pub fn check_bounded_run(run: &crate::swim::bounded::BoundedRun) -> Vec<String> {
-    let mut w = Vec::new();
-    if let Some(k) =
-        run.poses.iter().zip(&run.velocity).position(|(p, v)| {
-            !(p.position.is_finite() && p.orientation.is_finite() && v.is_finite())
-        })
-    {
-        w.push(format!(
-            "non-finite pose or velocity at t = {} s (sample {k}): a numerical failure; do not \
-             use this run",
-            run.t[k]
-        ));
-    }
-    let vmax = run.velocity.iter().map(|v| v.length()).fold(0.0, f64::max);
-    if vmax > MAX_SPEED_M_S {
-        w.push(format!(
-            "the head moves at up to {:.0} µm/s, above {:.0} µm/s: check the beat and the \
-             discretisation",
-            vmax * 1e6,
-            MAX_SPEED_M_S * 1e6
-        ));
-    }
-    w
 }
