@@ -685,7 +685,7 @@ fn bad_resistances() -> Vec<Case> {
         r(
             "res-viscosity-overflow",
             &["--sphere", "1", "--method", "exact", "--viscosity", "1e308"],
-            &["exact ellipsoid resistance"],
+            &["`--viscosity`", "at most 1e4"],
         ),
         r(
             "res-exact-preset",
@@ -740,7 +740,9 @@ fn bad_beats(normal: &str) -> Vec<Case> {
         b(
             "beat-unresolved",
             "b.toml",
-            "[beat]\nmodel = \"helical_wave\"\ncurvature_per_um = 1000000000\n",
+            // Coiled too tightly for its nodes, yet clear of the head (the scenario refuses a
+            // flagellum through the head it is attached to).
+            "[beat]\nmodel = \"helical_wave\"\ncurvature_per_um = 5\n",
             &["warning: the centreline turns by", "not resolved"],
         )
         .ok(&[
