@@ -9,7 +9,7 @@
 //! The coefficients follow from the *local* radius a(s) — 0.5 µm in the midpiece, 0.25 µm in
 //! the principal piece, tapering to 0.05 µm along the terminal piece — so the end piece drags
 //! less per unit length than the rest. The wavelength Λ enters only logarithmically; its default
-//! [`DEFAULT_WAVELENGTH_M`] = 55 µm is the normal flagellum's length, because a human sperm
+//! [`DEFAULT_WAVELENGTH_UM`] = 55 µm is the normal flagellum's length, because a human sperm
 //! carries about one wavelength on its flagellum (REFERENCES.md, "Sperm kinematics").
 
 use super::{check_motion, check_viscosity, Centreline, Forces, Hydrodynamics, Motion, Resistance};
