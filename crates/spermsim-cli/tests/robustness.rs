@@ -15,8 +15,9 @@
 
 use cap::Cap;
 use proptest::prelude::*;
-use spermsim::beat::{build_model, BeatConfig, MeasuredWaveform};
+use spermsim::beat::MeasuredWaveform;
 use spermsim::geometry::{CellGeometry, MeshOptions};
+use spermsim::scenario::{build_model, BeatConfig};
 use spermsim::CellParams;
 use spermsim_cli::commands::beat::{infer_period, read_beat_config, read_waveform_csv};
 use spermsim_cli::commands::casa::{parse_tracks, Scales};
@@ -688,7 +689,7 @@ fn bad_resistances() -> Vec<Case> {
         r(
             "res-viscosity-overflow",
             &["--sphere", "1", "--method", "exact", "--viscosity", "1e308"],
-            &["exact ellipsoid resistance"],
+            &["`--viscosity`", "at most 1e4"],
         ),
         r(
             "res-exact-preset",
@@ -743,7 +744,9 @@ fn bad_beats(normal: &str) -> Vec<Case> {
         b(
             "beat-unresolved",
             "b.toml",
-            "[beat]\nmodel = \"helical_wave\"\ncurvature_per_um = 1000000000\n",
+            // Coiled too tightly for its nodes, yet clear of the head (the scenario refuses a
+            // flagellum through the head it is attached to).
+            "[beat]\nmodel = \"helical_wave\"\ncurvature_per_um = 5\n",
             &["warning: the centreline turns by", "not resolved"],
         )
         .ok(&[

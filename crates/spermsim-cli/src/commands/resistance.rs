@@ -167,7 +167,9 @@ impl Args {
         if !(mu.is_finite() && mu > 0.0) {
             bail!("{option} {shown}: must be a positive, finite viscosity in {unit}");
         }
-        Ok(mu)
+        // The one fluid check and its one limit.
+        let fluid = spermsim::scenario::Fluid::named(mu, option).map_err(cli_err)?;
+        Ok(fluid.viscosity_pa_s())
     }
 }
 

@@ -8,9 +8,9 @@
 //! (size, shape, asymmetry, taper) reaches the fluid through its own resistance matrix and its
 //! own mass.
 
-use crate::beat::BeatConfig;
 use crate::error::{Error, Result};
 use crate::hydro::StokesletParams;
+use crate::scenario::BeatConfig;
 use crate::scenario::{
     BeatSource, HeadSection, HydroMethod, HydroSection, RunSection, Scenario, ScenarioSpec,
 };
@@ -44,7 +44,7 @@ impl Default for ModelOptions {
             viscosity_pa_s: crate::units::SALINE_VISCOSITY_PA_S,
             beat: BeatConfig::default(),
             stokeslet: StokesletParams::default(),
-            rft_wavelength_um: 55.0,
+            rft_wavelength_um: crate::hydro::rft::DEFAULT_WAVELENGTH_UM,
         }
     }
 }
@@ -52,13 +52,7 @@ impl Default for ModelOptions {
 impl ModelOptions {
     /// Check the fields; errors name the option.
     pub fn validate(&self) -> Result<()> {
-        if !(self.viscosity_pa_s.is_finite() && self.viscosity_pa_s > 0.0) {
-            return Err(Error::param(
-                "viscosity_pa_s",
-                self.viscosity_pa_s,
-                "must be a positive viscosity (Pa·s)",
-            ));
-        }
+        crate::scenario::Fluid::new(self.viscosity_pa_s)?;
         if !(self.rft_wavelength_um.is_finite() && self.rft_wavelength_um > 0.0) {
             return Err(Error::param(
                 "rft_wavelength_um",

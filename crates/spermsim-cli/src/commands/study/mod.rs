@@ -17,7 +17,7 @@ mod tables;
 use crate::export::output_dir::OutputDir;
 use anyhow::{anyhow, bail, Context, Result};
 use clap::{Args as ClapArgs, ValueEnum};
-use spermsim::beat::BeatConfig;
+use spermsim::scenario::BeatConfig;
 use spermsim::study::{
     run_study, DirectScope, HydroChoice, Progress, SensitivityScope, Stage, StudyConfig,
 };
@@ -205,10 +205,14 @@ pub fn viscosity_from_args(a: &Args) -> Result<Option<f64>> {
         ));
     }
     if let Some(v) = a.viscosity_mpa_s {
-        if !(v.is_finite() && v > 0.0 && v <= 1e6) {
-            bail!("--viscosity-mpa-s {v}: must be a positive viscosity up to 1e6 mPa·s");
-        }
-        return Ok(Some(v * 1e-3));
+        // The one fluid check and its one limit, in the option's unit.
+        let fluid = spermsim::scenario::Fluid::new(v * 1e-3).map_err(|_| {
+            anyhow!(
+                "--viscosity-mpa-s {v}: must be a positive viscosity up to {:e} mPa·s",
+                spermsim::limits::MAX_VISCOSITY_PA_S * 1e3
+            )
+        })?;
+        return Ok(Some(fluid.viscosity_pa_s()));
     }
     Ok(None)
 }
@@ -265,7 +269,7 @@ pub fn config_from_args(a: &Args) -> Result<StudyConfig> {
     };
     cfg.model.beat = match (a.beat, &a.beat_file) {
         (BeatArg::SwitchPoint, None) => BeatConfig::default(),
-        (BeatArg::Elastohydrodynamic, None) => spermsim::beat::elastohydrodynamic_default(),
+        (BeatArg::Elastohydrodynamic, None) => spermsim::scenario::elastohydrodynamic_default(),
         (BeatArg::SwitchPoint, Some(_)) => {
             bail!("--beat-file: only with --beat elastohydrodynamic")
         }

@@ -20,7 +20,7 @@ use std::path::{Path, PathBuf};
 #[derive(Serialize)]
 struct SummaryConfig<'a> {
     hydro: String,
-    beat: &'a spermsim::beat::BeatConfig,
+    beat: &'a spermsim::scenario::BeatConfig,
     viscosity_pa_s: f64,
     duration_s: f64,
     steps_per_period: usize,
@@ -148,7 +148,7 @@ struct Summary<'a> {
     table1: &'a [Table1Row],
     paper_comparison: PaperComparison,
     clamped_normal: ClampedSummary,
-    load_response: Option<&'a Vec<spermsim::mechanics::LoadResponseRow>>,
+    load_response: Option<&'a Vec<spermsim::scenario::LoadResponseRow>>,
     sensitivity: Option<&'a SensitivityResult>,
 }
 
@@ -805,7 +805,7 @@ pub fn report_markdown(
              shortest do not beat: \"no beat\"), and rows marked as not settled did not reach a \
              limit cycle.\n"
         );
-        s.push_str(&spermsim::mechanics::markdown_table(rows));
+        s.push_str(&spermsim::scenario::markdown_table(rows));
         let _ = writeln!(s);
     }
 
@@ -1315,8 +1315,8 @@ fn sensitivity_section(
     let _ = cfg;
 }
 
-fn beat_name(b: &spermsim::beat::BeatConfig) -> &'static str {
-    use spermsim::beat::BeatConfig::*;
+fn beat_name(b: &spermsim::scenario::BeatConfig) -> &'static str {
+    use spermsim::scenario::BeatConfig::*;
     match b {
         SwitchPoint(_) => "dynein switch-point",
         PlanarWave(_) => "planar-wave",
@@ -1431,7 +1431,7 @@ fn verdict(study: &StudyResult, cfg: &StudyConfig, m: &ModelResult, r: &Table1Ro
 /// The switch-point beat's activation envelope length (µm), or the default's.
 fn envelope_length_um(cfg: &StudyConfig) -> f64 {
     match &cfg.model.beat {
-        spermsim::beat::BeatConfig::SwitchPoint(p) => p.envelope_length_um,
+        spermsim::scenario::BeatConfig::SwitchPoint(p) => p.envelope_length_um,
         _ => spermsim::beat::switch_point::SwitchPointParams::default().envelope_length_um,
     }
 }
