@@ -7,6 +7,7 @@
 use super::beat::read_waveform_csv;
 use super::run_config::{CellFile, CellPreset, CellScales, InlineCell, RunConfig, EXAMPLE_CONFIG};
 use crate::export::output_dir::OutputDir;
+use crate::export::viewer;
 use crate::input::{load_preset, parse_toml};
 use crate::plot::{self, Curve3, Projection};
 use anyhow::{anyhow, bail, Context, Result};
@@ -589,6 +590,10 @@ fn write_free(setup: &Setup, dir: &Path, traj: &Trajectory, outcome: &Outcome) -
     let opts = &setup.resolved.casa;
     let casa =
         measure_continuous(&traj.t, &pos, opts, View::Xy).map_err(|e| anyhow!("CASA: {e}"))?;
+    if setup.resolved.output.viewer {
+        let measures = viewer::swim_measures(outcome.measures.as_ref(), casa.measured());
+        write_viewer(dir, setup, &path, measures)?;
+    }
     let casa_3d =
         measure_continuous(&traj.t, &pos, opts, View::ThreeD).map_err(|e| anyhow!("CASA: {e}"))?;
     let pivot_um = match sc.mode {
@@ -672,6 +677,9 @@ fn write_bounded(
     let copts = &setup.resolved.casa;
     let casa =
         measure_continuous(&run.t, &pos, copts, View::Xy).map_err(|e| anyhow!("CASA: {e}"))?;
+    if setup.resolved.output.viewer {
+        write_viewer(dir, setup, &path, viewer::swim_measures(None, casa.measured()))?;
+    }
     let casa_3d =
         measure_continuous(&run.t, &pos, copts, View::ThreeD).map_err(|e| anyhow!("CASA: {e}"))?;
     let s = &run.summary;
@@ -713,6 +721,35 @@ fn write_bounded(
     };
     write_summary(dir, &summary)?;
     Ok(summary)
+}
+
+/// viewer.html: the run as an interactive 3D page, from the swim in memory (the flagellum over
+/// one body-frame period posed by the head).
+fn write_viewer(
+    dir: &Path,
+    setup: &Setup,
+    path: &Track<'_>,
+    measures: Vec<(String, String)>,
+) -> Result<()> {
+    let sc = &setup.scenario;
+    let cell = &setup.resolved.cell;
+    let opts = viewer::ViewerOptions::default();
+    let model = viewer::ViewerModel::from_swim(
+        &cell.name, &cell.name, sc, path.t, path.poses, measures, &opts,
+    )?;
+    let duration = path.t.last().copied().unwrap_or(0.0);
+    let scene = viewer::ViewerScene {
+        title: format!("{}: {duration:.1} s of swimming", cell.name),
+        note: format!(
+            "The flagellum over one body-frame beat period posed by the head ({} poses per \
+             period).",
+            opts.poses_per_period
+        ),
+        walls_z_um: crate::commands::view::walls(&setup.resolved.boundary),
+        spacing_um: 0.0,
+        models: vec![model],
+    };
+    viewer::write(&dir.join("viewer.html"), &scene)
 }
 
 /// height.png/svg, pitch.png/svg (against time) and path_from_above.png/svg (the x–y path as a

@@ -106,6 +106,9 @@ pub struct OutputSection {
     /// Frames of the GIF, spread over the run.
     #[serde(default = "default_gif_frames")]
     pub gif_frames: usize,
+    /// Write viewer.html, the run as an interactive 3D page (docs/viewer.md).
+    #[serde(default = "default_true")]
+    pub viewer: bool,
 }
 
 impl Default for OutputSection {
@@ -115,6 +118,7 @@ impl Default for OutputSection {
             figures: true,
             gif: true,
             gif_frames: default_gif_frames(),
+            viewer: true,
         }
     }
 }
@@ -168,6 +172,7 @@ snapshot_rate_hz = 30.0      # flagellum snapshots in snapshots.csv
 figures = true               # head_path.png / .svg
 gif = true                   # swimming.gif
 gif_frames = 100
+viewer = true                # viewer.html: the run as an interactive 3D page (docs/viewer.md)
 
 [casa]                       # CASA of the head track (docs/casa.md)
 frame_rate_hz = 60.0         # the track is sampled at this rate

@@ -378,25 +378,27 @@ pub fn head_of(
     head_surface(cell, body, opts.head_resolution)
 }
 
-/// The panel's measures of a swim: its speed and beat, and the CASA of its projected path.
+/// The panel's measures of a swim: its speed and beat (in unbounded fluid; near walls there
+/// are none), and the CASA of its projected path.
 pub fn swim_measures(
-    m: &spermsim::swim::SwimMeasures,
+    m: Option<&spermsim::swim::SwimMeasures>,
     casa: Option<&spermsim::analysis::casa::CasaMeasures>,
 ) -> Vec<(String, String)> {
-    let mut out = vec![
-        (
+    let mut out = Vec::new();
+    if let Some(m) = m {
+        out.push((
             "progression speed".to_string(),
             format!("{:.1} µm/s", m.linear_velocity_um_s),
-        ),
-        (
+        ));
+        out.push((
             "beat frequency".to_string(),
             format!("{:.1} Hz", m.beat_frequency_hz),
-        ),
-        (
+        ));
+        out.push((
             "head roll".to_string(),
             format!("{:.2} Hz", m.head_rotation_frequency_hz),
-        ),
-    ];
+        ));
+    }
     if let Some(c) = casa {
         for (k, v) in [
             ("VCL", format!("{:.1} µm/s", c.vcl_um_s)),
@@ -430,7 +432,7 @@ pub fn study_scene(
                 &m.model,
                 &m.trajectory.t,
                 &m.trajectory.poses,
-                swim_measures(&m.measures, m.casa.measured()),
+                swim_measures(Some(&m.measures), m.casa.measured()),
                 opts,
             )
         })
