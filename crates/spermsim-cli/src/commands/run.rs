@@ -109,6 +109,9 @@ pub struct Summary {
     pub duration_s: f64,
     /// Pivot in the body frame (µm), clamped mode.
     pub pivot_um: Option<[f64; 3]>,
+    /// The discretisation chosen from `[hydro] tolerance` (or given) and the error estimate it
+    /// rests on (docs/hydrodynamics.md, "Accuracy-driven defaults").
+    pub discretisation: spermsim::scenario::discretisation::Record,
     /// Warnings about the input.
     pub warnings: Vec<String>,
 }
@@ -612,6 +615,8 @@ pub fn execute(setup: &Setup, dir: &Path, quiet: bool) -> Result<Summary> {
         &measures,
         setup.resolved.beat.configured_frequency_hz(),
     ));
+    let discretisation = spermsim::scenario::discretisation::Record::of(sc, Some(&traj));
+    warnings.extend(discretisation.warning());
     let pivot_um = match sc.mode {
         Mode::Clamped { pivot } => Some((pivot * 1e6).to_array()),
         _ => None,
@@ -629,6 +634,7 @@ pub fn execute(setup: &Setup, dir: &Path, quiet: bool) -> Result<Summary> {
         step_s: traj.step_s,
         duration_s: traj.duration_s(),
         pivot_um,
+        discretisation,
         warnings,
     };
     write_summary(dir, &summary)?;
@@ -675,6 +681,10 @@ fn execute_bounded(setup: &Setup, dir: &Path, quiet: bool) -> Result<Summary> {
     let opts = BoundedOptions {
         duration_s: sc.params.duration_s,
         samples_per_period: sc.params.steps_per_period,
+        tolerance_m: sc
+            .discretisation
+            .step_tolerance_m
+            .unwrap_or(BoundedOptions::default().tolerance_m),
         ..Default::default()
     };
     let start = Pose {
@@ -752,6 +762,7 @@ fn execute_bounded(setup: &Setup, dir: &Path, quiet: bool) -> Result<Summary> {
         step_s: period / opts.samples_per_period as f64,
         duration_s: run.t.last().copied().unwrap_or(0.0),
         pivot_um: None,
+        discretisation: spermsim::scenario::discretisation::Record::of(sc, None),
         warnings,
     };
     write_summary(dir, &summary)?;

@@ -147,13 +147,14 @@ rft = "gray_hancock"         # gray_hancock | lighthill | custom
 # cn_pa_s = 2.0e-3           # for custom
 # ct_pa_s = 1.0e-3           # for custom
 # wavelength_um = 55.0       # wavelength in the coefficients' logarithm
-# force_points = 362        # head surface force points of the Stokeslet discretisation (≥ 42)
+# force_points = 42         # head force points (≥ 42); default: chosen from tolerance (stokeslet), 362 (rft)
+# tolerance = 1e-3          # relative error of the per-beat displacement and rotation the discretisation is chosen for
 
 [run]
 mode = "free"                # free | clamped
 pivot = "tip"                # clamped only: tip | centroid | fixed (no rotation either)
 duration_s = 17.0
-steps_per_period = 100
+# steps_per_period = 20     # default: chosen from hydro.tolerance (stokeslet, free space), otherwise 100
 initial_orientation = [1.0, 0.0, 0.0, 0.0]   # [qw, qx, qy, qz], body → lab
 initial_position_um = [0.0, 0.0, 0.0]        # head centroid at the start, lab frame
 seed = 0

@@ -264,9 +264,11 @@ impl MeasuredWaveform {
                 100.0 * LENGTH_WARNING_FRACTION
             ));
         }
-        // 3: trigonometric interpolation in t.
+        // 3: trigonometric interpolation in t (the M roots of unity tabulated once: the fit
+        // of 6 K series is then 6 K M²/2 multiply-adds, no trigonometric calls).
+        let roots = RootsOfUnity::new(m);
         let fit = |samples: &Vec<[f64; 3]>| -> [Trig; 3] {
-            let comp = |c: usize| Trig::fit(&samples.iter().map(|v| v[c]).collect::<Vec<_>>());
+            let comp = |c: usize| roots.fit(&samples.iter().map(|v| v[c]).collect::<Vec<_>>());
             [comp(0), comp(1), comp(2)]
         };
         let pos: Vec<[Trig; 3]> = pos_samples.iter().map(fit).collect();
@@ -286,6 +288,48 @@ impl MeasuredWaveform {
     /// Length of each snapshot along its own arclength (m).
     pub fn snapshot_lengths(&self) -> &[f64] {
         &self.lengths
+    }
+}
+
+/// cos and sin of 2πj/M, j = 0..M: [`Trig::fit`] with its angles looked up, bitwise the same
+/// coefficients (the angle 2π(hm mod M)/M is computed exactly as there).
+struct RootsOfUnity {
+    cos: Vec<f64>,
+    sin: Vec<f64>,
+}
+
+impl RootsOfUnity {
+    fn new(mm: usize) -> Self {
+        let (cos, sin) = (0..mm)
+            .map(|j| {
+                let ang = 2.0 * std::f64::consts::PI * j as f64 / mm as f64;
+                (ang.cos(), ang.sin())
+            })
+            .unzip();
+        RootsOfUnity { cos, sin }
+    }
+
+    /// [`Trig::fit`] of `f` (M = the table's length samples).
+    fn fit(&self, f: &[f64]) -> Trig {
+        let mm = f.len();
+        debug_assert_eq!(mm, self.cos.len());
+        let nh = mm / 2;
+        let mut cos = vec![0.0; nh];
+        let mut sin = vec![0.0; nh];
+        let mean = f.iter().sum::<f64>() / mm as f64;
+        for h in 1..=nh {
+            let (mut a, mut b) = (0.0, 0.0);
+            for (m, &v) in f.iter().enumerate() {
+                let j = h * m % mm;
+                a += v * self.cos[j];
+                b += v * self.sin[j];
+            }
+            let nyquist = mm % 2 == 0 && h == nh;
+            let scale = if nyquist { 1.0 } else { 2.0 } / mm as f64;
+            cos[h - 1] = a * scale;
+            sin[h - 1] = if nyquist { 0.0 } else { b * scale };
+        }
+        Trig { mean, cos, sin }
     }
 }
 
@@ -345,7 +389,14 @@ impl BeatModel for MeasuredWaveform {
             let mut d = [0.0; 3];
             for c in 0..3 {
                 (p[c], v[c]) = self.pos[i][c].eval_with(cs, sn, omega);
-                d[c] = self.tan[i][c].eval_with(cs, sn, omega).0;
+                // The tangent's value only (its time derivative is not needed).
+                let tr = &self.tan[i][c];
+                d[c] = tr
+                    .cos
+                    .iter()
+                    .zip(&tr.sin)
+                    .zip(cs.iter().zip(sn.iter()))
+                    .fold(tr.mean, |v, ((a, b), (c, s))| v + (a * c + b * s));
             }
             st.r[i] = DVec3::from_array(p);
             st.dr_dt[i] = DVec3::from_array(v);
@@ -353,6 +404,32 @@ impl BeatModel for MeasuredWaveform {
             q = (DQuat::from_rotation_arc(prev_t, tang) * q).normalize();
             prev_t = tang;
             st.frames[i] = DMat3::from_quat(q * q_base);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_tabulated_fit_is_bitwise_the_direct_one() {
+        for mm in [5, 8, 64, 101] {
+            let f: Vec<f64> = (0..mm)
+                .map(|m| (0.3 * m as f64).sin() + 0.1 * (m * m % 7) as f64)
+                .collect();
+            let (a, b) = (Trig::fit(&f), RootsOfUnity::new(mm).fit(&f));
+            assert_eq!(a.mean.to_bits(), b.mean.to_bits());
+            assert!(a
+                .cos
+                .iter()
+                .zip(&b.cos)
+                .all(|(x, y)| x.to_bits() == y.to_bits()));
+            assert!(a
+                .sin
+                .iter()
+                .zip(&b.sin)
+                .all(|(x, y)| x.to_bits() == y.to_bits()));
         }
     }
 }

@@ -30,6 +30,7 @@
 //! The library reads no files: the caller parses the config and the waveform CSV and passes a
 //! [`ScenarioSpec`].
 
+pub mod discretisation;
 pub mod limits;
 pub mod sections;
 
@@ -173,6 +174,8 @@ pub struct Scenario {
     pub initial_position: DVec3,
     /// The head as the wall contact and the crossing check see it (with walls only).
     pub contact_body: Option<ContactBody>,
+    /// The discretisation chosen from `[hydro] tolerance` (or given) and what it rests on.
+    pub discretisation: discretisation::Choice,
 }
 
 impl std::fmt::Debug for Scenario {
@@ -199,7 +202,28 @@ fn positive(key: &str, v: f64, what: &str) -> Result<f64> {
 impl Scenario {
     /// Assemble and check the scenario of `spec`. Errors name the user-facing key
     /// (`head.radius_um`, `hydro.cn_pa_s`, `beat.path`, `run.steps_per_period`, …).
+    ///
+    /// The discretisation follows `[hydro] tolerance` ([`discretisation`]): with
+    /// `method = "stokeslet"` and no `hydro.force_points`, the head's force points are settled
+    /// by one free-space beat at consecutive rungs of the ladder.
     pub fn build(spec: &ScenarioSpec) -> Result<Scenario> {
+        // The discretisation from `[hydro] tolerance`; explicit keys override it.
+        let choice = discretisation::choose(
+            &spec.hydro,
+            &spec.run,
+            spec.boundary.kind != BoundaryKind::None,
+        )?;
+        if choice.head_force_points_from != discretisation::Source::Tolerance {
+            return Self::build_with(spec, choice);
+        }
+        discretisation::settle(spec, choice, |spec, choice| Self::build_with(spec, choice))
+    }
+
+    /// [`Scenario::build`] at the discretisation `choice`.
+    pub(crate) fn build_with(
+        spec: &ScenarioSpec,
+        choice: discretisation::Choice,
+    ) -> Result<Scenario> {
         let cell = &spec.cell;
         cell.validate()?;
         let mu = positive(
@@ -320,8 +344,16 @@ impl Scenario {
             }
         }
         let nodes = beat.arclengths().len();
-        let (hydro, contact_body) =
-            hydrodynamics(spec, cell, head_body, head_resistance, mu, nodes, boundary)?;
+        let (hydro, contact_body) = hydrodynamics(
+            spec,
+            cell,
+            head_body,
+            head_resistance,
+            mu,
+            nodes,
+            boundary,
+            choice.head_force_points,
+        )?;
         let centroid = head_centroid_in_profile(cell)?;
         let tip = match head_body {
             HeadBody::Surface => DVec3::new(0.5 * um(cell.head.length_um), 0.0, 0.0) - centroid,
@@ -337,7 +369,7 @@ impl Scenario {
         let [qw, qx, qy, qz] = spec.run.initial_orientation;
         let params = RunParams {
             duration_s: spec.run.duration_s,
-            steps_per_period: spec.run.steps_per_period,
+            steps_per_period: choice.steps_per_period,
             initial_orientation: DQuat::from_xyzw(qx, qy, qz, qw),
         };
         params.validate()?;
@@ -383,6 +415,7 @@ impl Scenario {
             boundary,
             initial_position,
             contact_body,
+            discretisation: choice,
         })
     }
 
@@ -655,7 +688,8 @@ fn check_outside_head(
     Ok(())
 }
 
-/// The hydrodynamics of `[hydro]` for this head body.
+/// The hydrodynamics of `[hydro]` for this head body (the nonlocal cell at `force_points`).
+#[allow(clippy::too_many_arguments)]
 fn hydrodynamics(
     spec: &ScenarioSpec,
     cell: &CellParams,
@@ -664,6 +698,7 @@ fn hydrodynamics(
     mu: f64,
     nodes: usize,
     boundary: Boundary,
+    force_points: usize,
 ) -> Result<(Box<dyn Hydrodynamics>, Option<ContactBody>)> {
     let h = &spec.hydro;
     if h.rft != RftLaw::Custom && (h.cn_pa_s.is_some() || h.ct_pa_s.is_some()) {
@@ -734,7 +769,11 @@ fn hydrodynamics(
             (rft, None)
         }
         HydroMethod::Stokeslet => {
-            let sp = &spec.stokeslet;
+            // The nonlocal cell at the force points of the discretisation's choice.
+            let sp = &StokesletParams {
+                force_points,
+                ..spec.stokeslet
+            };
             let (coarse, fine, eps) = match head {
                 HeadBody::Surface => head_meshes(&cell.head, sp)?,
                 HeadBody::Ellipsoid { axes, centre } => {
@@ -747,14 +786,13 @@ fn hydrodynamics(
             };
             limits::check_stokeslet_points(coarse.vertices.len(), nodes)?;
             let cell = StokesletHydro::new(&coarse, &fine, eps, *sp, mu)?;
-            match boundary {
-                Boundary::None => (Box::new(cell), None),
-                _ => {
-                    // One wall or a channel: the fast solver with the walls' kernels.
-                    let body = ContactBody::of(&cell)?;
-                    (Box::new(FastStokeslets::new(cell, boundary)?), Some(body))
-                }
-            }
+            // The fast solver (head–head block once, far clusters collapsed) in free space, above
+            // a wall or in a channel.
+            let body = match boundary {
+                Boundary::None => None,
+                _ => Some(ContactBody::of(&cell)?),
+            };
+            (Box::new(FastStokeslets::new(cell, boundary)?), body)
         }
     })
 }

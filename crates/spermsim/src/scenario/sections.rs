@@ -135,10 +135,12 @@ pub struct HydroSection {
     pub ct_pa_s: Option<f64>,
     /// Wavelength in the coefficients' logarithm (µm); default 55.
     pub wavelength_um: Option<f64>,
-    /// Force points on the head surface with `method = "stokeslet"` (default 362, at least
-    /// 42): the swimming speed of the nonlocal cell converges at far fewer than its
-    /// resistance matrix needs (docs/boundaries.md).
+    /// Force points on the head surface (at least 42). Default: with `method = "stokeslet"`
+    /// chosen from `tolerance` ([`super::discretisation`]); with RFT 362 (the head resistance).
     pub force_points: Option<usize>,
+    /// Relative error of the per-beat displacement and rotation the discretisation is chosen
+    /// for (default 1e-3; [`super::discretisation`], docs/hydrodynamics.md).
+    pub tolerance: Option<f64>,
 }
 
 /// `[run] mode`.
@@ -168,9 +170,6 @@ pub enum PivotKind {
 fn default_duration() -> f64 {
     17.0
 }
-fn default_steps() -> usize {
-    100
-}
 fn default_orientation() -> [f64; 4] {
     [1.0, 0.0, 0.0, 0.0]
 }
@@ -191,9 +190,10 @@ pub struct RunSection {
     /// Duration (s), default 17.
     #[serde(default = "default_duration")]
     pub duration_s: f64,
-    /// Steps per beat period, default 100.
-    #[serde(default = "default_steps")]
-    pub steps_per_period: usize,
+    /// Steps per beat period. Default: with `hydro.method = "stokeslet"` in free space chosen
+    /// from `hydro.tolerance` ([`super::discretisation`]), otherwise 100.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub steps_per_period: Option<usize>,
     /// Initial orientation, unit quaternion `[qw, qx, qy, qz]` (body → lab).
     #[serde(default = "default_orientation")]
     pub initial_orientation: [f64; 4],
@@ -212,7 +212,7 @@ impl Default for RunSection {
             mode: RunMode::Free,
             pivot: PivotKind::Tip,
             duration_s: default_duration(),
-            steps_per_period: default_steps(),
+            steps_per_period: None,
             initial_orientation: default_orientation(),
             initial_position_um: default_position(),
             seed: 0,
