@@ -131,9 +131,10 @@ pub struct HeadCheck {
     pub difference: f64,
 }
 
-/// RK4 steps of the one free beat of a head check (the time step's error is not what is
-/// compared: both rungs use the same steps).
-pub const CHECK_STEPS_PER_PERIOD: usize = 20;
+/// RK4 steps of the one free beat of a head check: both rungs use the same steps, so their RK4
+/// errors (2.7e-4 of preset A's beat at 10 steps, 1.7e-5 at 20) cancel in the difference to
+/// O(head error × time error); half the run's 20 steps halves the check's cost.
+pub const CHECK_STEPS_PER_PERIOD: usize = 10;
 
 /// Settle the head's force points a posteriori (`method = "stokeslet"`, no `hydro.force_points`):
 /// starting at the rung of [`level_for`], swim one free-space beat at that rung and at the next;
