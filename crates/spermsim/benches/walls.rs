@@ -97,3 +97,70 @@ fn neat_one_beat_in_a_channel(bencher: divan::Bencher) {
         },
     );
 }
+
+/// NEAT's cell as a run config states it (`spermsim run`): an exact ellipsoidal head, a 45 µm
+/// flagellum of uniform radius ε/√e, the Dresdner–Katz beat on 101 nodes, `method =
+/// "stokeslet"` and nothing else — the discretisation chosen from the default tolerance.
+fn neat_defaults(wall: bool) -> spermsim::scenario::ScenarioSpec {
+    use spermsim::scenario::{BeatSource, BoundaryKind, HeadResistance, HydroMethod};
+    let mut cell = spermsim::morphology::preset("A").unwrap().cell;
+    (cell.head.length_um, cell.head.width_um, cell.head.thickness_um) = (4.0, 3.2, 2.0);
+    let d = 2.0 * spermsim::swim::neat::flagellum_radius_m() * 1e6;
+    for (p, len) in [
+        (&mut cell.midpiece, 4.0),
+        (&mut cell.principal_piece, 36.0),
+        (&mut cell.terminal_piece, 5.0),
+    ] {
+        (p.length_um, p.diameter_start_um, p.diameter_end_um) = (len, d, d);
+    }
+    let mut spec = spermsim::scenario::ScenarioSpec::for_cell(cell);
+    spec.head.resistance = HeadResistance::Exact;
+    spec.head.semi_axes_um = Some([2.0, 1.6, 1.0]);
+    spec.beat = BeatSource::Config(
+        toml::from_str("model = \"activated_wave\"\nnodes = 101\n").unwrap(),
+    );
+    spec.hydro.method = HydroMethod::Stokeslet;
+    if wall {
+        spec.boundary.kind = BoundaryKind::Wall;
+        spec.run.initial_position_um = [0.0, 0.0, 10.0];
+    }
+    spec
+}
+
+/// The library part of `spermsim run` on NEAT's free-space case at the defaults, 3 beats (NEAT:
+/// 14.2 s in Octave): the scenario with its a-posteriori head check (one free beat at 42 and
+/// one at 162 force points) and the run (20 steps per period, composed).
+#[divan::bench(sample_count = 3)]
+fn neat_three_beats_at_the_defaults(bencher: divan::Bencher) {
+    let spec = neat_defaults(false);
+    bencher.bench(|| {
+        let sc = spermsim::scenario::Scenario::build(&spec).unwrap();
+        let sw = sc.swimmer(sc.mode).unwrap();
+        let params = RunParams {
+            duration_s: 3.0 * PERIOD,
+            ..sc.params
+        };
+        sw.run(&params, &mut |_| {}).unwrap().per_period
+    });
+}
+
+/// The same cell 10 µm above a wall at the defaults, one beat: the scenario (with its free head
+/// check) and one beat of the bounded driver at the chosen local tolerance.
+#[divan::bench(sample_count = 3)]
+fn neat_one_beat_near_a_wall_at_the_defaults(bencher: divan::Bencher) {
+    let spec = neat_defaults(true);
+    bencher.bench(|| {
+        let sc = spermsim::scenario::Scenario::build(&spec).unwrap();
+        let sw = sc.swimmer(sc.mode).unwrap();
+        let start = Pose {
+            position: sc.initial_position,
+            orientation: DQuat::IDENTITY,
+        };
+        let opts = BoundedOptions {
+            duration_s: PERIOD,
+            tolerance_m: sc.discretisation.step_tolerance_m.unwrap(),
+            ..Default::default()
+        };
+        simulate(&sw, sc.contact_body.as_ref().unwrap(), &start, &opts, &mut |_| {}).unwrap()
+    });
+}
