@@ -11,20 +11,23 @@
 //! **The rule** (docs/hydrodynamics.md, "Accuracy-driven defaults", with its measured table):
 //! the error budget is split: three quarters for the head surface, one quarter for time.
 //!
-//! * *Head force points* (`method = "stokeslet"`): the coarsest rung of [`LADDER`] whose
-//!   measured error (the largest change of the per-beat displacement or rotation against the
-//!   finest level over preset A, a short tail and NEAT's cell, free and 10 µm above a wall) is at
-//!   most [`HEAD_SHARE`] of the tolerance. The flagellum's nodes are the beat's own (its line force clusters
-//!   are at least 2 ε long whatever the node count, `hydro::stokeslet::LINE_CLUSTER_OVER_EPSILON`).
-//! * *Steps per period* (free space, `method = "stokeslet"`): the rung's steps. After the run the
-//!   error is estimated a posteriori at no extra solve: the period is recomposed at half the
+//! * *Head force points* (`method = "stokeslet"`), a posteriori ([`settle`]): one free-space
+//!   beat at a rung of [`LADDER`] (42 → 162 → 362) and at the next; the rung is accepted when
+//!   the two per-beat displacements differ by at most [`HEAD_SHARE`] of the tolerance (that
+//!   difference is its error estimate), else one rung up. The first rung is the coarsest whose
+//!   measured error (preset A, NEAT's cell) is within the share. A fixed table would not do: the
+//!   short-tailed preset O needs 162 points where A and NEAT's cell need 42 (its head carries
+//!   more of the drag). The flagellum's nodes are the beat's own (its line force clusters are at
+//!   least 2 ε long whatever the node count, `hydro::stokeslet::LINE_CLUSTER_OVER_EPSILON`).
+//! * *Steps per period* (free space, `method = "stokeslet"`): 20 at 1e-3 (40, 100 finer). After
+//!   the run the error is estimated at no extra solve: the period is recomposed at half the
 //!   steps from the same mobility table (every other half-step time), and the RK4 error of the
 //!   run is |g(n) − g(n/2)| / (2⁴ − 1) ([`time_step_error`]). summary.json records it; above
 //!   its quarter of the tolerance a warning says so.
-//! * *Near walls* the bounded driver's local error per step (err = max(|δX|, ℓ|δq|)) is
-//!   [`STEP_TOLERANCE_PER_UNIT_M`] × tolerance (2 nm at the default 1e-3): at 8 nm the height
-//!   of NEAT's cell after 10 beats moved by 3.7 nm of a 32 µm path (1e-4), so 2 nm leaves the
-//!   time error an order of magnitude inside the budget.
+//! * *Near walls* the bounded driver's local error per step (err = max(|δX|, ℓ|δq|)) is the
+//!   time's quarter of the tolerance times the free beat's displacement (0.56 nm for preset A,
+//!   0.04 nm for O, which moves 0.16 µm per beat); with given force points
+//!   [`STEP_TOLERANCE_PER_UNIT_M`] × tolerance.
 //!
 //! With resistive-force theory nothing is chosen (RFT has no surface to refine and 100 steps per
 //! period cost milliseconds): the head resistance keeps its 362 force points and the run its 100
