@@ -104,7 +104,11 @@ fn neat_one_beat_in_a_channel(bencher: divan::Bencher) {
 fn neat_defaults(wall: bool) -> spermsim::scenario::ScenarioSpec {
     use spermsim::scenario::{BeatSource, BoundaryKind, HeadResistance, HydroMethod};
     let mut cell = spermsim::morphology::preset("A").unwrap().cell;
-    (cell.head.length_um, cell.head.width_um, cell.head.thickness_um) = (4.0, 3.2, 2.0);
+    (
+        cell.head.length_um,
+        cell.head.width_um,
+        cell.head.thickness_um,
+    ) = (4.0, 3.2, 2.0);
     let d = 2.0 * spermsim::swim::neat::flagellum_radius_m() * 1e6;
     for (p, len) in [
         (&mut cell.midpiece, 4.0),
@@ -116,9 +120,8 @@ fn neat_defaults(wall: bool) -> spermsim::scenario::ScenarioSpec {
     let mut spec = spermsim::scenario::ScenarioSpec::for_cell(cell);
     spec.head.resistance = HeadResistance::Exact;
     spec.head.semi_axes_um = Some([2.0, 1.6, 1.0]);
-    spec.beat = BeatSource::Config(
-        toml::from_str("model = \"activated_wave\"\nnodes = 101\n").unwrap(),
-    );
+    spec.beat =
+        BeatSource::Config(toml::from_str("model = \"activated_wave\"\nnodes = 101\n").unwrap());
     spec.hydro.method = HydroMethod::Stokeslet;
     if wall {
         spec.boundary.kind = BoundaryKind::Wall;
@@ -161,6 +164,13 @@ fn neat_one_beat_near_a_wall_at_the_defaults(bencher: divan::Bencher) {
             tolerance_m: sc.discretisation.step_tolerance_m.unwrap(),
             ..Default::default()
         };
-        simulate(&sw, sc.contact_body.as_ref().unwrap(), &start, &opts, &mut |_| {}).unwrap()
+        simulate(
+            &sw,
+            sc.contact_body.as_ref().unwrap(),
+            &start,
+            &opts,
+            &mut |_| {},
+        )
+        .unwrap()
     });
 }

@@ -150,7 +150,9 @@ pub(crate) fn settle(
     spec: &super::ScenarioSpec,
     choice: Choice,
     build: impl Fn(&super::ScenarioSpec, Choice) -> Result<super::Scenario>,
+    rehydro: impl Fn(&super::Scenario, usize) -> Result<Box<dyn crate::hydro::Hydrodynamics>>,
 ) -> Result<super::Scenario> {
+    use crate::hydro::Hydrodynamics;
     let unbounded = spec.boundary.kind == super::BoundaryKind::None;
     let free = if unbounded {
         spec.clone()
@@ -170,32 +172,36 @@ pub(crate) fn settle(
         .iter()
         .position(|l| l.force_points == choice.head_force_points)
         .unwrap_or(0);
-    let beat = |k: usize| -> Result<(super::Scenario, Option<Pose>)> {
-        let sc = build(&free, at(k, &[]))?;
+    // The scenario is built once (its beat may be an expensive emergent one); the other rungs
+    // only replace its hydrodynamics.
+    let mut sc = build(&free, at(first, &[]))?;
+    let beat = |sc: &super::Scenario, hydro: &dyn Hydrodynamics| -> Result<Option<Pose>> {
         let Some(period) = sc.beat.period() else {
-            return Ok((sc, None));
+            return Ok(None);
         };
-        let g = sc
-            .swimmer(crate::swim::Mode::Free)?
-            .run(
-                &crate::swim::RunParams {
-                    duration_s: period,
-                    steps_per_period: CHECK_STEPS_PER_PERIOD,
-                    ..Default::default()
-                },
-                &mut |_| {},
-            )?
-            .per_period;
-        Ok((sc, Some(g)))
+        let length = sc.beat.length();
+        let sw = crate::swim::Swimmer::new(
+            sc.beat.as_ref(),
+            hydro,
+            |s| sc.radius_at(s, length),
+            sc.offset,
+            crate::swim::Mode::Free,
+        )?;
+        let params = crate::swim::RunParams {
+            duration_s: period,
+            steps_per_period: CHECK_STEPS_PER_PERIOD,
+            ..Default::default()
+        };
+        Ok(Some(sw.run(&params, &mut |_| {})?.per_period))
     };
+    let mut g = beat(&sc, sc.hydro.as_ref())?;
     let (mut k, mut checks) = (first, Vec::new());
-    let (mut sc, mut g) = beat(k)?;
     let estimate = loop {
         let (Some(gk), true) = (g, k + 1 < LADDER.len()) else {
             break None;
         };
-        let (sc1, g1) = beat(k + 1)?;
-        let g1 = g1.expect("the same beat has a period");
+        let h1 = rehydro(&sc, LADDER[k + 1].force_points)?;
+        let g1 = beat(&sc, h1.as_ref())?.expect("the same beat has a period");
         let difference = relative_difference(&g1, &gk, sc.beat.length());
         checks.push(HeadCheck {
             coarse: LADDER[k].force_points,
@@ -205,7 +211,7 @@ pub(crate) fn settle(
         if difference <= HEAD_SHARE * choice.tolerance {
             break Some(difference);
         }
-        (k, sc, g) = (k + 1, sc1, Some(g1));
+        (k, sc.hydro, g) = (k + 1, h1, Some(g1));
     };
     let mut settled = at(k, &checks);
     if let (true, Some(g)) = (settled.step_tolerance_m.is_some(), g) {

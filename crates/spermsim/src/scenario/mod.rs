@@ -216,7 +216,24 @@ impl Scenario {
         if choice.head_force_points_from != discretisation::Source::Tolerance {
             return Self::build_with(spec, choice);
         }
-        discretisation::settle(spec, choice, |spec, choice| Self::build_with(spec, choice))
+        discretisation::settle(spec, choice, Self::build_with, |sc, force_points| {
+            let free = ScenarioSpec {
+                boundary: Default::default(),
+                ..spec.clone()
+            };
+            let nodes = sc.beat.arclengths().len();
+            let (hydro, _) = hydrodynamics(
+                &free,
+                &sc.cell,
+                sc.head_body,
+                sc.head_resistance,
+                sc.viscosity_pa_s,
+                nodes,
+                Boundary::None,
+                force_points,
+            )?;
+            Ok(hydro)
+        })
     }
 
     /// [`Scenario::build`] at the discretisation `choice`.
