@@ -115,6 +115,9 @@ pub struct Summary {
     pub duration_s: f64,
     /// Pivot in the body frame (µm), clamped mode.
     pub pivot_um: Option<[f64; 3]>,
+    /// The discretisation chosen from `[hydro] tolerance` (or given) and the error estimate it
+    /// rests on (docs/hydrodynamics.md, "Accuracy-driven defaults").
+    pub discretisation: spermsim::scenario::discretisation::Record,
     /// Warnings about the input.
     pub warnings: Vec<String>,
 }
@@ -613,6 +616,7 @@ fn write_free(setup: &Setup, dir: &Path, traj: &Trajectory, outcome: &Outcome) -
         step_s: traj.step_s,
         duration_s: traj.duration_s(),
         pivot_um,
+        discretisation: outcome.discretisation.clone(),
         warnings: outcome.warnings.clone(),
     };
     write_summary(dir, &summary)?;
@@ -717,6 +721,7 @@ fn write_bounded(
         step_s: outcome.step_s(),
         duration_s: outcome.duration_s(),
         pivot_um: None,
+        discretisation: outcome.discretisation.clone(),
         warnings: outcome.warnings.clone(),
     };
     write_summary(dir, &summary)?;

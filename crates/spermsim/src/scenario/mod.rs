@@ -31,6 +31,7 @@
 //! [`ScenarioSpec`].
 
 pub mod beat_config;
+pub mod discretisation;
 pub mod limits;
 pub mod load;
 pub mod sections;
@@ -183,6 +184,8 @@ pub struct Scenario {
     /// The beat frequency the input prescribes (Hz; `None` for the elastohydrodynamic beat,
     /// whose frequency emerges): the sanity checks compare the measured one with it.
     pub configured_frequency_hz: Option<f64>,
+    /// The discretisation chosen from `[hydro] tolerance` (or given) and what it rests on.
+    pub discretisation: discretisation::Choice,
 }
 
 impl std::fmt::Debug for Scenario {
@@ -201,7 +204,45 @@ impl std::fmt::Debug for Scenario {
 impl Scenario {
     /// Assemble and check the scenario of `spec`. Errors name the user-facing key
     /// (`head.radius_um`, `hydro.cn_pa_s`, `beat.path`, `run.steps_per_period`, …).
+    ///
+    /// The discretisation follows `[hydro] tolerance` ([`discretisation`]): with
+    /// `method = "stokeslet"` and no `hydro.force_points`, the head's force points are settled
+    /// by one free-space beat at consecutive rungs of the ladder.
     pub fn build(spec: &ScenarioSpec) -> Result<Scenario> {
+        // The discretisation from `[hydro] tolerance`; explicit keys override it.
+        let choice = discretisation::choose(
+            &spec.hydro,
+            &spec.run,
+            !spec.boundary.is_unbounded(),
+        )?;
+        if choice.head_force_points_from != discretisation::Source::Tolerance {
+            return Self::build_with(spec, choice);
+        }
+        discretisation::settle(spec, choice, Self::build_with, |sc, force_points| {
+            let free = ScenarioSpec {
+                boundary: Boundary::None,
+                ..spec.clone()
+            };
+            let nodes = sc.beat.arclengths().len();
+            let (hydro, _) = hydrodynamics(
+                &free,
+                &sc.cell,
+                sc.head_body,
+                sc.head_resistance,
+                sc.viscosity_pa_s,
+                nodes,
+                Boundary::None,
+                force_points,
+            )?;
+            Ok(hydro)
+        })
+    }
+
+    /// [`Scenario::build`] at the discretisation `choice`.
+    pub(crate) fn build_with(
+        spec: &ScenarioSpec,
+        choice: discretisation::Choice,
+    ) -> Result<Scenario> {
         let cell = &spec.cell;
         cell.validate()?;
         let mu = Fluid::named(spec.viscosity_pa_s, "fluid.viscosity_pa_s")?.viscosity_pa_s();
@@ -324,8 +365,16 @@ impl Scenario {
             }
         }
         let nodes = beat.arclengths().len();
-        let (hydro, contact_body) =
-            hydrodynamics(spec, cell, head_body, head_resistance, mu, nodes, boundary)?;
+        let (hydro, contact_body) = hydrodynamics(
+            spec,
+            cell,
+            head_body,
+            head_resistance,
+            mu,
+            nodes,
+            boundary,
+            choice.head_force_points,
+        )?;
         let centroid = head_centroid_in_profile(cell)?;
         let tip = match head_body {
             HeadBody::Surface => DVec3::new(0.5 * um(cell.head.length_um), 0.0, 0.0) - centroid,
@@ -341,7 +390,7 @@ impl Scenario {
         let [qw, qx, qy, qz] = spec.run.initial_orientation;
         let params = RunParams {
             duration_s: spec.run.duration_s,
-            steps_per_period: spec.run.steps_per_period,
+            steps_per_period: choice.steps_per_period,
             initial_orientation: DQuat::from_xyzw(qx, qy, qz, qw),
         };
         params.validate()?;
@@ -391,6 +440,7 @@ impl Scenario {
             initial_position,
             contact_body,
             configured_frequency_hz,
+            discretisation: choice,
         })
     }
 
@@ -663,7 +713,8 @@ fn check_outside_head(
     Ok(())
 }
 
-/// The hydrodynamics of `[hydro]` for this head body.
+/// The hydrodynamics of `[hydro]` for this head body (the nonlocal cell at `force_points`).
+#[allow(clippy::too_many_arguments)]
 fn hydrodynamics(
     spec: &ScenarioSpec,
     cell: &CellParams,
@@ -672,6 +723,7 @@ fn hydrodynamics(
     mu: f64,
     nodes: usize,
     boundary: Boundary,
+    force_points: usize,
 ) -> Result<(Box<dyn Hydrodynamics>, Option<ContactBody>)> {
     let h = &spec.hydro;
     if h.rft != RftLaw::Custom && (h.cn_pa_s.is_some() || h.ct_pa_s.is_some()) {
@@ -742,7 +794,11 @@ fn hydrodynamics(
             (rft, None)
         }
         HydroMethod::Stokeslet => {
-            let sp = &spec.stokeslet;
+            // The nonlocal cell at the force points of the discretisation's choice.
+            let sp = &StokesletParams {
+                force_points,
+                ..spec.stokeslet
+            };
             let (coarse, fine, eps) = match head {
                 HeadBody::Surface => head_meshes(&cell.head, sp)?,
                 HeadBody::Ellipsoid { axes, centre } => {
@@ -755,14 +811,13 @@ fn hydrodynamics(
             };
             limits::check_stokeslet_points(coarse.vertices.len(), nodes)?;
             let cell = StokesletHydro::new(&coarse, &fine, eps, *sp, mu)?;
-            match boundary {
-                Boundary::None => (Box::new(cell), None),
-                _ => {
-                    // One wall or a channel: the fast solver with the walls' kernels.
-                    let body = ContactBody::of(&cell)?;
-                    (Box::new(FastStokeslets::new(cell, boundary)?), Some(body))
-                }
-            }
+            // The fast solver (head–head block once, far clusters collapsed) in free space, above
+            // a wall or in a channel.
+            let body = match boundary {
+                Boundary::None => None,
+                _ => Some(ContactBody::of(&cell)?),
+            };
+            (Box::new(FastStokeslets::new(cell, boundary)?), body)
         }
     })
 }

@@ -50,8 +50,12 @@ pub struct Outcome {
     pub measures: Option<SwimMeasures>,
     /// One period of the beat, sampled at [`BEAT_SAMPLES`] phases.
     pub beat_samples: WaveformSamples,
+    /// The discretisation the run used (from `[hydro] tolerance`, or given) and the error
+    /// estimate it rests on.
+    pub discretisation: super::discretisation::Record,
     /// Warnings about the input and the result: the scenario's own, the beat's sanity, the
-    /// run's (non-finite values, implausible speeds, a beat frequency off the configured one).
+    /// run's (non-finite values, implausible speeds, a beat frequency off the configured one,
+    /// an error estimate above the tolerance).
     pub warnings: Vec<String>,
 }
 
@@ -134,10 +138,13 @@ impl Scenario {
                 &measures,
                 self.configured_frequency_hz,
             ));
+            let discretisation = super::discretisation::Record::of(self, Some(&traj));
+            warnings.extend(discretisation.warning());
             return Ok(Outcome {
                 path: SwimPath::Periodic(traj),
                 measures: Some(measures),
                 beat_samples,
+                discretisation,
                 warnings,
             });
         }
@@ -155,6 +162,11 @@ impl Scenario {
         let options = BoundedOptions {
             duration_s: self.params.duration_s,
             samples_per_period: self.params.steps_per_period,
+            // The driver's local tolerance follows `[hydro] tolerance` (scenario::discretisation).
+            tolerance_m: self
+                .discretisation
+                .step_tolerance_m
+                .unwrap_or(BoundedOptions::default().tolerance_m),
             ..Default::default()
         };
         let start = Pose {
@@ -163,6 +175,8 @@ impl Scenario {
         };
         let run = bounded_simulate(&swimmer, body, &start, &options, observer)?;
         warnings.extend(sanity::check_bounded_run(&run));
+        let discretisation = super::discretisation::Record::of(self, None);
+        warnings.extend(discretisation.warning());
         Ok(Outcome {
             path: SwimPath::Bounded {
                 run,
@@ -171,6 +185,7 @@ impl Scenario {
             },
             measures: None,
             beat_samples,
+            discretisation,
             warnings,
         })
     }
