@@ -17,6 +17,7 @@ pub mod beat;
 pub mod error;
 pub mod geometry;
 pub mod hydro;
+pub mod imaging;
 pub mod limits;
 pub mod mechanics;
 pub mod morphology;

@@ -248,6 +248,22 @@ pub const MAX_HEAD_SIZE_UM: f64 = 1_000.0;
 /// this every speed is a rounding error of the one in water.
 pub const MAX_VISCOSITY_PA_S: f64 = 1e4;
 
+/// Pixels of one image read, rendered or compared (`spermsim render`, `ssim`, `fit-head`):
+/// 4096 × 4096. The decoded image, its f64 copy and the SSIM's map and filtered rows take
+/// about 40 B a pixel. The CLI checks the dimensions from the file's header before decoding.
+pub const IMAGE_PIXELS: Limit = Limit {
+    what: "pixels",
+    max: 4096.0 * 4096.0,
+    bytes_each: 40.0,
+};
+
+/// Longest side of an image (pixels): a 1 × 16 M strip is as much work as a square but
+/// no microscope makes one.
+pub const MAX_IMAGE_SIDE: usize = 16_384;
+
+/// Shortest side of an image SSIM can compare (pixels): the 11 × 11 Gaussian window.
+pub const MIN_IMAGE_SIDE: usize = 11;
+
 /// Format a byte count as B, KiB, MiB, GiB or TiB with three significant digits.
 pub fn format_bytes(bytes: f64) -> String {
     const UNITS: [&str; 6] = ["B", "KiB", "MiB", "GiB", "TiB", "PiB"];
