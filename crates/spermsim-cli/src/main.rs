@@ -36,6 +36,12 @@ enum Command {
     Study(commands::study::Args),
     /// Parameter and morphology sweeps, locally or as a Slurm job array, in one table.
     Sweep(commands::sweep::Args),
+    /// Render a cell as a microscope sees it (projected thickness or brightfield, Gaussian PSF) to a PNG.
+    Render(commands::render::Args),
+    /// Structural similarity (SSIM) of two images, or of a cell model and an image; local map.
+    Ssim(commands::ssim::Args),
+    /// Fit a head to a micrograph: WHO measurements with uncertainties and a complete cell file.
+    FitHead(commands::fit_head::Args),
 }
 
 fn run(cli: Cli) -> anyhow::Result<()> {
@@ -49,6 +55,9 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Beat(a) => commands::beat::run(&a),
         Command::Study(a) => commands::study::run(&a),
         Command::Sweep(a) => commands::sweep::run(&a),
+        Command::Render(a) => commands::render::run(&a),
+        Command::Ssim(a) => commands::ssim::run(&a),
+        Command::FitHead(a) => commands::fit_head::run(&a),
     }
 }
 

@@ -5,7 +5,9 @@
 //! border pixels), after a 1-pixel blur and a threshold at 20 % of the largest contrast so that
 //! noise does not weigh in: the centroid gives the translation, the principal axis the rotation
 //! (both senses are tried, an axis has no direction), and the ratio of the second moments the
-//! scale. Refinement: argmin's Nelder–Mead on 1 − SSIM of the fixed image and the warped
+//! scale. The search keeps the scale within a factor 1.5 of the moments' and the shift within a
+//! quarter of the image: beyond, a cell shrunk to a dot on a uniform background can outscore
+//! the true pose against a noisy image, because uniform windows agree perfectly. Refinement: argmin's Nelder–Mead on 1 − SSIM of the fixed image and the warped
 //! (bilinear) moving one, optionally after the least-squares gain and offset that map the
 //! moving image's values onto the fixed one's (a model's intensities are in arbitrary units).
 
@@ -163,7 +165,7 @@ pub struct Registration {
     pub transform: Similarity,
     /// The moving image on the fixed image's grid (gain-matched when asked).
     pub warped: Gray,
-    /// SSIM of the fixed image and `warped`.
+    /// Mean SSIM of the fixed image and `warped` over the pixels both images cover.
     pub ssim: f64,
     /// Nelder–Mead iterations.
     pub iterations: u64,
@@ -201,7 +203,46 @@ pub fn register(
             w
         }
     };
-    let cost = |p: &[f64]| 1.0 - ssim_unchecked(fixed, &render(p), false).mean;
+    // Fixed pixels whose source lies inside the moving image.
+    let covered = |p: &[f64]| -> Vec<bool> {
+        let t = make(p);
+        (0..fixed.width * fixed.height)
+            .map(|i| {
+                let (x, y) = t.inverse((i % fixed.width) as f64, (i / fixed.width) as f64);
+                x >= 0.0
+                    && y >= 0.0
+                    && x <= (moving.width - 1) as f64
+                    && y <= (moving.height - 1) as f64
+            })
+            .collect()
+    };
+    let r0 = super::ssim::WINDOW_RADIUS;
+    let interior: Vec<bool> = (0..fixed.width * fixed.height)
+        .map(|i| {
+            let (x, y) = (i % fixed.width, i / fixed.width);
+            x >= r0 && y >= r0 && x + r0 < fixed.width && y + r0 < fixed.height
+        })
+        .collect();
+    let n_interior = interior.iter().filter(|&&b| b).count();
+    // The moments' scale is trusted within a factor 1.5 and the shift within a quarter of the
+    // image: outside, shrinking the cell to a dot on a uniform background can score well
+    // against a noisy image (uniform windows agree perfectly).
+    let reach = 0.25 * fixed.width.max(fixed.height) as f64;
+    let cost = |p: &[f64]| {
+        if (scale && p[3].abs() > 1.5f64.ln()) || p[0].hypot(p[1]) > reach {
+            return 2.0;
+        }
+        let mask: Vec<bool> = covered(p)
+            .iter()
+            .zip(&interior)
+            .map(|(&a, &b)| a && b)
+            .collect();
+        if mask.iter().filter(|&&b| b).count() * 2 < n_interior {
+            return 2.0;
+        }
+        let s = ssim_unchecked(fixed, &render(p), true);
+        1.0 - s.mean_over(&mask).unwrap_or(-1.0)
+    };
     let a0 = mf.angle - mm.angle;
     let mut best: Option<(Vec<f64>, f64, u64)> = None;
     for a in [a0, a0 + std::f64::consts::PI] {
