@@ -114,7 +114,9 @@ fn write_outputs(
     right: (&str, &Gray),
     caption: &str,
 ) -> Result<()> {
-    let map = s.map.as_ref().expect("map computed");
+    let Some(map) = s.map.as_ref() else {
+        return Ok(());
+    };
     if let Some(out) = map_out {
         let (w, h, rgb) = figure(
             &[Panel::ssim_map("local SSIM", map, s.width, s.height)],
