@@ -125,7 +125,6 @@ pub fn ssim_unchecked(a: &Gray, b: &Gray, want_map: bool) -> Ssim {
 fn block(a: &Gray, b: &Gray, k: &[f64], bi: usize, mut out: Option<&mut [f64]>) -> f64 {
     let (w, h) = (a.width, a.height);
     let r = WINDOW_RADIUS as isize;
-    let taps = k.len();
     let y0 = bi * BLOCK_ROWS;
     let y1 = (y0 + BLOCK_ROWS).min(h);
     let rows = y1 - y0 + 2 * WINDOW_RADIUS;
@@ -138,7 +137,12 @@ fn block(a: &Gray, b: &Gray, k: &[f64], bi: usize, mut out: Option<&mut [f64]>) 
         let ra = &a.pixels[ys * w..(ys + 1) * w];
         let rb = &b.pixels[ys * w..(ys + 1) * w];
         for (i, xx) in (-r..w as isize + r).enumerate() {
-            let xs = reflect_index(xx, w);
+            // Reflect only at the edges (the modulo is the slow part).
+            let xs = if xx >= 0 && (xx as usize) < w {
+                xx as usize
+            } else {
+                reflect_index(xx, w)
+            };
             let (x, y) = (ra[xs], rb[xs]);
             pad[i] = x;
             pad[pw + i] = y;
@@ -149,11 +153,7 @@ fn block(a: &Gray, b: &Gray, k: &[f64], bi: usize, mut out: Option<&mut [f64]>) 
         for q in 0..5 {
             let src = &pad[q * pw..(q + 1) * pw];
             let dst = &mut hf[(q * rows + ri) * w..(q * rows + ri + 1) * w];
-            for (j, &kj) in k.iter().enumerate() {
-                for (d, s) in dst.iter_mut().zip(&src[j..j + w]) {
-                    *d += kj * s;
-                }
-            }
+            symmetric_taps(k, |j| &src[j..j + w], dst);
         }
     }
     let c1 = K1 * K1;
@@ -162,16 +162,10 @@ fn block(a: &Gray, b: &Gray, k: &[f64], bi: usize, mut out: Option<&mut [f64]>) 
     let rr = WINDOW_RADIUS;
     let mut sum = 0.0;
     for y in y0..y1 {
-        v.iter_mut().for_each(|x| *x = 0.0);
         for q in 0..5 {
             let dst = &mut v[q * w..(q + 1) * w];
-            for j in 0..taps {
-                let row = (q * rows + (y - y0) + j) * w;
-                let kj = k[j];
-                for (d, s) in dst.iter_mut().zip(&hf[row..row + w]) {
-                    *d += kj * s;
-                }
-            }
+            let base = q * rows + (y - y0);
+            symmetric_taps(k, |j| &hf[(base + j) * w..(base + j + 1) * w], dst);
         }
         let inside_row = y >= rr && y + rr < h;
         let mut row_sum = 0.0;
@@ -192,6 +186,23 @@ fn block(a: &Gray, b: &Gray, k: &[f64], bi: usize, mut out: Option<&mut [f64]>) 
         sum += row_sum;
     }
     sum
+}
+
+/// `dst[i] = Σⱼ k[j]·src(j)[i]` for a symmetric kernel (k[j] = k[n−1−j]): the mirrored taps
+/// are added before they are weighted, 6 products instead of 11 for the 11-tap window.
+fn symmetric_taps<'a>(k: &[f64], src: impl Fn(usize) -> &'a [f64], dst: &mut [f64]) {
+    let n = k.len();
+    let mid = n / 2;
+    let centre = src(mid);
+    for (d, c) in dst.iter_mut().zip(centre) {
+        *d = k[mid] * c;
+    }
+    for j in 0..mid {
+        let (a, b, kj) = (src(j), src(n - 1 - j), k[j]);
+        for ((d, x), y) in dst.iter_mut().zip(a).zip(b) {
+            *d += kj * (x + y);
+        }
+    }
 }
 
 #[cfg(test)]
