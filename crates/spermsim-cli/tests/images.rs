@@ -289,6 +289,21 @@ fn bad_images_are_one_line_errors_and_write_nothing() {
         err.contains("bit depth") && err.contains("register"),
         "{err}"
     );
+    // Registered first, the same picture at two depths is the same image.
+    let out = ok(&spermsim(&[
+        "ssim",
+        s(&good),
+        s(&data("reference_16.png")),
+        "--register",
+        "--json",
+    ]));
+    let j: Value = serde_json::from_str(&out).unwrap();
+    assert!(j["ssim"].as_f64().unwrap() > 0.99, "{out}");
+    // No pixel size in the file and none given.
+    let out = spermsim(&["fit-head", s(&good), "--out", s(&d.join("f.toml"))]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(err.contains("--pixel-um"), "{err}");
     let out = spermsim(&[
         "render",
         "--preset",
