@@ -46,12 +46,7 @@ fn fit_head_recovers_length_width_and_category_of_presets_a_b_e_g() {
             ),
         };
         let mut img = render_geometry(&g, &opts, &cam, size, size).unwrap().image;
-        let sd = noise_sd_for_snr(
-            &img,
-            std::env::var("SNR")
-                .map(|v| v.parse().unwrap())
-                .unwrap_or(10.0),
-        );
+        let sd = noise_sd_for_snr(&img, 10.0);
         add_noise(&mut img, sd, s);
         let t = std::time::Instant::now();
         let fit = fit_head(&img, &FitOptions::default()).unwrap();
