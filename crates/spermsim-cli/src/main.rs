@@ -52,6 +52,12 @@ enum Command {
     Sweep(commands::sweep::Args),
     /// The interactive 3D page (viewer.html) of a run directory, rebuilt from its files.
     View(commands::view::Args),
+    /// Render a cell as a microscope sees it (projected thickness or brightfield, Gaussian PSF) to a PNG.
+    Render(commands::render::Args),
+    /// Structural similarity (SSIM) of two images, or of a cell model and an image; local map.
+    Ssim(commands::ssim::Args),
+    /// Fit a head to a micrograph: WHO measurements with uncertainties and a complete cell file.
+    FitHead(commands::fit_head::Args),
 }
 
 fn run(cli: Cli) -> anyhow::Result<()> {
@@ -66,6 +72,9 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Study(a) => commands::study::run(&a),
         Command::Sweep(a) => commands::sweep::run(&a),
         Command::View(a) => commands::view::run(&a),
+        Command::Render(a) => commands::render::run(&a),
+        Command::Ssim(a) => commands::ssim::run(&a),
+        Command::FitHead(a) => commands::fit_head::run(&a),
     }
 }
 
