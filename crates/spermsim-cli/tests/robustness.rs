@@ -1144,7 +1144,7 @@ fn bad_runs(normal: &str) -> Vec<Case> {
             .with("notes.txt", b"my notes".to_vec()),
         case("run-ok", &["run", "r.toml", "--out", "o", "--quiet"], &[])
             .with("r.toml", run_toml("[run]\nduration_s = 0.1\n"))
-            .ok(&["o", "o/.spermsim-output", "o/summary.json", "o/trajectory.csv", "o/snapshots.csv"]),
+            .ok(&["o", "o/.spermsim-output", "o/summary.json", "o/trajectory.csv", "o/snapshots.csv", "o/viewer.html"]),
     ]
 }
 

@@ -102,7 +102,7 @@ fn neat_one_beat_in_a_channel(bencher: divan::Bencher) {
 /// flagellum of uniform radius ε/√e, the Dresdner–Katz beat on 101 nodes, `method =
 /// "stokeslet"` and nothing else — the discretisation chosen from the default tolerance.
 fn neat_defaults(wall: bool) -> spermsim::scenario::ScenarioSpec {
-    use spermsim::scenario::{BeatSource, BoundaryKind, HeadResistance, HydroMethod};
+    use spermsim::scenario::{BeatSource, HeadResistance, HydroMethod};
     let mut cell = spermsim::morphology::preset("A").unwrap().cell;
     (
         cell.head.length_um,
@@ -124,7 +124,7 @@ fn neat_defaults(wall: bool) -> spermsim::scenario::ScenarioSpec {
         BeatSource::Config(toml::from_str("model = \"activated_wave\"\nnodes = 101\n").unwrap());
     spec.hydro.method = HydroMethod::Stokeslet;
     if wall {
-        spec.boundary.kind = BoundaryKind::Wall;
+        spec.boundary = spermsim::hydro::Boundary::Wall { z_m: 0.0 };
         spec.run.initial_position_um = [0.0, 0.0, 10.0];
     }
     spec

@@ -682,7 +682,12 @@ fn write_bounded(
     let casa =
         measure_continuous(&run.t, &pos, copts, View::Xy).map_err(|e| anyhow!("CASA: {e}"))?;
     if setup.resolved.output.viewer {
-        write_viewer(dir, setup, &path, viewer::swim_measures(None, casa.measured()))?;
+        write_viewer(
+            dir,
+            setup,
+            &path,
+            viewer::swim_measures(None, casa.measured()),
+        )?;
     }
     let casa_3d =
         measure_continuous(&run.t, &pos, copts, View::ThreeD).map_err(|e| anyhow!("CASA: {e}"))?;

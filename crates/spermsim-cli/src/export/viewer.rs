@@ -303,7 +303,7 @@ impl ViewerModel {
             .iter()
             .map(|&ts| match t.binary_search_by(|x| x.total_cmp(&ts)) {
                 Ok(k) => k,
-                Err(k) if k == 0 => 0,
+                Err(0) => 0,
                 Err(k) if k >= t.len() => t.len() - 1,
                 Err(k) => {
                     if ts - t[k - 1] <= t[k] - ts {

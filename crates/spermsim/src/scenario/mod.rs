@@ -210,11 +210,7 @@ impl Scenario {
     /// by one free-space beat at consecutive rungs of the ladder.
     pub fn build(spec: &ScenarioSpec) -> Result<Scenario> {
         // The discretisation from `[hydro] tolerance`; explicit keys override it.
-        let choice = discretisation::choose(
-            &spec.hydro,
-            &spec.run,
-            !spec.boundary.is_unbounded(),
-        )?;
+        let choice = discretisation::choose(&spec.hydro, &spec.run, !spec.boundary.is_unbounded())?;
         if choice.head_force_points_from != discretisation::Source::Tolerance {
             return Self::build_with(spec, choice);
         }

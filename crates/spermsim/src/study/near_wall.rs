@@ -351,6 +351,10 @@ pub struct NearWallModel {
     pub check: MapCheck,
     /// The prediction.
     pub prediction: NearWallPrediction,
+    /// Progression speed of the same cell by the same nonlocal method far from the walls (m/s):
+    /// one period 1 mm above a single wall — free space — or on a channel's mid-plane (the
+    /// period map's base displacement). The wall's effect is the window's speed against it.
+    pub baseline_speed_m_s: f64,
     /// Wall time of this model (s).
     pub seconds: f64,
 }
@@ -521,6 +525,7 @@ fn one_model(
         casa,
         check,
         prediction,
+        baseline_speed_m_s: map.base_screw().progression_speed_m_s,
         seconds: t0.elapsed().as_secs_f64(),
     })
 }

@@ -660,6 +660,14 @@ pub struct LazyPeriodMap<'a> {
 }
 
 impl<'a> LazyPeriodMap<'a> {
+    /// The screw of the base displacement per period: one period far from every wall (1 mm
+    /// above a single wall) — the cell's free-space swimming by the same nonlocal method — or,
+    /// in a channel, on its mid-plane. Its progression speed is the baseline the wall's effect
+    /// is measured against.
+    pub fn base_screw(&self) -> crate::swim::Screw {
+        crate::swim::Screw::new(&Pose::IDENTITY, &self.base, self.period)
+    }
+
     /// An empty table of `swimmer` (a fluid bounded below by a wall, or a channel) on `grid`,
     /// each node one period of [`simulate`] with `opts`; above the grid's top height the
     /// free-space displacement per period is composed, measured once by one period 1 mm above

@@ -838,17 +838,28 @@ pub fn write_report(
         writeln!(r)?;
     }
     writeln!(r, "## The direct window (CASA of the projected path)\n")?;
-    writeln!(r, "| model | closest gap (µm) | mean height (µm) | final height (µm) | mean pitch (°) | VCL (µm/s) | VSL (µm/s) | LIN | ALH (µm) | BCF (Hz) |")?;
+    let far = match study.surface {
+        spermsim::study::near_wall::Surface::Channel { .. } => "on the mid-plane",
+        spermsim::study::near_wall::Surface::Wall => "far from the wall",
+    };
     writeln!(
         r,
-        "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"
+        "The wall's effect is told apart from the method's by the same cell swum by the same \
+         nonlocal method {far} (one period of the period map's base): its progression speed \
+         is the baseline column, and the window's VSL is to be read against it, not against \
+         the free-space RFT study.\n"
+    )?;
+    writeln!(r, "| model | closest gap (µm) | mean height (µm) | final height (µm) | mean pitch (°) | VCL (µm/s) | VSL (µm/s) | baseline speed {far} (µm/s) | LIN | ALH (µm) | BCF (Hz) |")?;
+    writeln!(
+        r,
+        "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"
     )?;
     for m in &study.models {
         let d = &m.direct;
         let c = casa_row(&m.casa);
         writeln!(
             r,
-            "| {} | {:.2} | {:.2} | {:.2} | {:.1} | {} | {} | {} | {} | {} |",
+            "| {} | {:.2} | {:.2} | {:.2} | {:.1} | {} | {} | {:.2} | {} | {} | {} |",
             m.id,
             d.min_gap_m * 1e6,
             d.mean_height_m * 1e6,
@@ -856,6 +867,7 @@ pub fn write_report(
             d.mean_pitch_deg,
             c[0],
             c[1],
+            m.baseline_speed_m_s * 1e6,
             c[3],
             c[4],
             c[5]

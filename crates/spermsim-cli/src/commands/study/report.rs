@@ -434,7 +434,13 @@ pub fn write_report(
     })
 }
 
-fn fig(s: &mut String, figures: &[PathBuf], name: &str, caption: &str) {
+/// The figure `name` inline, under its number and caption from the one caption table
+/// (`plot::captions`).
+fn fig(s: &mut String, figures: &[PathBuf], name: &str) {
+    let caption = match crate::plot::captions::caption(name) {
+        Some(c) => format!("Fig. {}: {}", c.number, c.caption),
+        None => name.replace('_', " "),
+    };
     if let Some(p) = figures.iter().find(|p| p.ends_with(name)) {
         let _ = writeln!(s, "![{caption}]({}.png)\n", p.display());
         let _ = writeln!(s, "*{caption}* (vector: [{0}.svg]({0}.svg))\n", p.display());
@@ -571,24 +577,9 @@ pub fn report_markdown(
         },
         study.clamped.screw.rotation_rate_rad_s.abs()
     );
-    fig(
-        &mut s,
-        figures,
-        "fig4_clamped_beat",
-        "Fig. 4 analog: the normal cell clamped at its head tip",
-    );
-    fig(
-        &mut s,
-        figures,
-        "fig5_normal_swimming",
-        "Fig. 5a analog: six frames of the swimming normal cell",
-    );
-    fig(
-        &mut s,
-        figures,
-        "fig5_normal_head_path",
-        "Fig. 5b–e analog: head centroid path",
-    );
+    fig(&mut s, figures, "fig4_clamped_beat");
+    fig(&mut s, figures, "fig5_normal_swimming");
+    fig(&mut s, figures, "fig5_normal_head_path");
 
     // All models.
     let _ = writeln!(
@@ -677,18 +668,8 @@ pub fn report_markdown(
         PAPER_LATERAL_MOMENTUM / pc.mass_from_the_forward_momentum_pg,
         pc.mass_from_the_forward_momentum_pg
     );
-    fig(
-        &mut s,
-        figures,
-        "fig6_paths",
-        "Fig. 6 analog: head paths of the models, each offset, the beat-averaged path over the raw one",
-    );
-    fig(
-        &mut s,
-        figures,
-        "fig7_kinetics",
-        "Fig. 7 analog: kinetic parameters",
-    );
+    fig(&mut s, figures, "fig6_paths");
+    fig(&mut s, figures, "fig7_kinetics");
 
     // Long term.
     prediction_section(&mut s, study, cfg, figures);
@@ -745,18 +726,8 @@ pub fn report_markdown(
             }
         }
         let _ = writeln!(s);
-        fig(
-            &mut s,
-            figures,
-            "population_progress",
-            "Forward progress of the populations",
-        );
-        fig(
-            &mut s,
-            figures,
-            "population_paths_normal",
-            "The normal cell's noisy population",
-        );
+        fig(&mut s, figures, "population_progress");
+        fig(&mut s, figures, "population_paths_normal");
     }
 
     // Table 1.
@@ -1048,24 +1019,9 @@ fn prediction_section(s: &mut String, study: &StudyResult, cfg: &StudyConfig, fi
         plo,
         phi
     );
-    fig(
-        s,
-        figures,
-        "fig8_15min_paths",
-        "Fig. 8 analog: the 15-minute paths by screw composition",
-    );
-    fig(
-        s,
-        figures,
-        "fig8_polynomial_paths",
-        "The paper's method: polynomial extrapolation",
-    );
-    fig(
-        s,
-        figures,
-        "prediction_error",
-        "How far the paper's polynomial ends from the exact screw path, and how far the screw path is from the direct simulation",
-    );
+    fig(s, figures, "fig8_15min_paths");
+    fig(s, figures, "fig8_polynomial_paths");
+    fig(s, figures, "prediction_error");
 }
 
 fn table1_section(s: &mut String, study: &StudyResult, cfg: &StudyConfig) {
@@ -1264,12 +1220,7 @@ fn sensitivity_section(
         );
     }
     let _ = writeln!(s);
-    fig(
-        s,
-        figures,
-        "sensitivity",
-        "Which conclusions survive which variant",
-    );
+    fig(s, figures, "sensitivity");
     // What each variant says, in numbers.
     for v in &sens.variants {
         let speeds = |rows: &[Table1Row], ids: &[&str]| -> String {
