@@ -91,6 +91,9 @@ struct SummaryModel<'a> {
     direct: Option<SummaryDirect>,
     population: Option<SummaryPopulation>,
     score: &'a Table1Row,
+    /// The discretisation the model swam at (`[hydro] tolerance`, or given) and the error
+    /// estimate it rests on.
+    discretisation: spermsim::scenario::discretisation::Record,
     warnings: &'a [String],
 }
 
@@ -226,6 +229,10 @@ pub fn write_summary(
                 .as_ref()
                 .map(|p| population_summary(p, &row.reach)),
             score: row,
+            discretisation: spermsim::scenario::discretisation::Record::of(
+                &m.model,
+                Some(&m.trajectory),
+            ),
             warnings: &m.warnings,
         })
         .collect();
