@@ -100,6 +100,13 @@ pub struct FastStokeslets {
     da_hh: Mat<f64>,
 }
 
+/// Unknowns from which a system's columns are filled in parallel. Below it one column block
+/// is too little work to hand to another thread: a cell near a wall (a few hundred unknowns,
+/// tens of thousands of solves in a 17 s run) ran twice as long in wall time, and used four
+/// times the CPU, with the fill and faer's LU on both cores of the 2-core machine as on one
+/// (docs/benchmarks.md).
+pub const PARALLEL_FILL_UNKNOWNS: usize = 3000;
+
 impl FastStokeslets {
     /// The cell of `cell` in the fluid bounded by `boundary` (none or one wall), with the
     /// default far-field ratio. Assembles the head–head block once.
@@ -330,10 +337,20 @@ impl FastStokeslets {
                 }
             }
         };
-        a.par_col_chunks_mut(3)
-            .zip(da.par_col_chunks_mut(3))
-            .enumerate()
-            .for_each(|(k, (c, dc))| fill(k, c, dc));
+        if n3 >= PARALLEL_FILL_UNKNOWNS {
+            a.par_col_chunks_mut(3)
+                .zip(da.par_col_chunks_mut(3))
+                .enumerate()
+                .for_each(|(k, (c, dc))| fill(k, c, dc));
+        } else {
+            for k in 0..n3 / 3 {
+                fill(
+                    k,
+                    a.as_mut().subcols_mut(3 * k, 3),
+                    da.as_mut().subcols_mut(3 * k, 3),
+                );
+            }
+        }
         let b = self.cell.cell_rhs(&map, motions, n3, |v| v);
         let lu = Factor::new(&a);
         let mut x = lu.solve(&b)?;

@@ -173,7 +173,9 @@ impl Scenario {
             position: self.initial_position,
             orientation: self.params.initial_orientation.normalize(),
         };
-        let run = bounded_simulate(&swimmer, body, &start, &options, observer)?;
+        let run = with_sequential_linear_algebra(|| {
+            bounded_simulate(&swimmer, body, &start, &options, observer)
+        })?;
         warnings.extend(sanity::check_bounded_run(&run));
         let discretisation = super::discretisation::Record::of(self, None);
         warnings.extend(discretisation.warning());
@@ -189,4 +191,42 @@ impl Scenario {
             warnings,
         })
     }
+}
+
+/// Callers inside [`with_sequential_linear_algebra`], and faer's setting before the first.
+static SEQUENTIAL: std::sync::Mutex<(usize, Option<faer::Par>)> = std::sync::Mutex::new((0, None));
+
+/// Run `f` with faer's dense linear algebra (LU, products) on one thread; the setting before is
+/// restored when the last concurrent caller leaves.
+///
+/// **Why.** Near a wall every step solves a dense mobility problem of a few hundred unknowns;
+/// split over threads, its LU and products spend more in hand-offs than they gain. 17 s of
+/// preset A 8 µm above a wall at the defaults on the 2-core machine: 80 s wall and 96 s of CPU
+/// with faer on both cores, 47 s and 47 s on one (the columns filled sequentially too, see
+/// [`crate::hydro::fast::PARALLEL_FILL_UNKNOWNS`]; docs/benchmarks.md). The trajectory files
+/// of the two are identical. faer's setting is global, so a concurrent large solve elsewhere in
+/// the process runs sequentially meanwhile: slower, not different.
+fn with_sequential_linear_algebra<T>(f: impl FnOnce() -> T) -> T {
+    struct Leave;
+    impl Drop for Leave {
+        fn drop(&mut self) {
+            let mut g = SEQUENTIAL.lock().unwrap_or_else(|e| e.into_inner());
+            g.0 -= 1;
+            if g.0 == 0 {
+                if let Some(par) = g.1.take() {
+                    faer::set_global_parallelism(par);
+                }
+            }
+        }
+    }
+    {
+        let mut g = SEQUENTIAL.lock().unwrap_or_else(|e| e.into_inner());
+        if g.0 == 0 {
+            g.1 = Some(faer::get_global_parallelism());
+            faer::set_global_parallelism(faer::Par::Seq);
+        }
+        g.0 += 1;
+    }
+    let _leave = Leave;
+    f()
 }
