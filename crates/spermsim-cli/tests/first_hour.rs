@@ -221,6 +221,52 @@ fn resistance_takes_the_viscosity_in_mpa_s() {
     );
 }
 
+/// `[fluid] viscosity_mpa_s` is the same fluid as `viscosity_pa_s` (the resolved viscosity is
+/// identical), a bad value names its own key and line, and it is refused together with the
+/// SI key.
+#[test]
+fn run_config_takes_the_viscosity_in_mpa_s() {
+    let dir = scratch("mpa");
+    let run = |name: &str, fluid: &str| -> Output {
+        let cfg = dir.join(format!("{name}.toml"));
+        std::fs::write(
+            &cfg,
+            format!(
+                "[cell]\npreset = \"A\"\n[head]\nresistance = \"exact\"\n[fluid]\n{fluid}\n\
+                 [run]\nduration_s = 0.1\nsteps_per_period = 20\n[output]\nfigures = false\n\
+                 gif = false\nviewer = false\n"
+            ),
+        )
+        .unwrap();
+        bin()
+            .args(["run", s(&cfg), "--quiet", "--out"])
+            .arg(dir.join(name))
+            .output()
+            .unwrap()
+    };
+    let viscosity = |name: &str| -> f64 {
+        let v: serde_json::Value = serde_json::from_str(
+            &std::fs::read_to_string(dir.join(name).join("summary.json")).unwrap(),
+        )
+        .unwrap();
+        v["config"]["viscosity_pa_s"].as_f64().unwrap()
+    };
+    assert!(run("mpa", "viscosity_mpa_s = 2.04").status.success());
+    assert!(run("si", "viscosity_pa_s = 2.04e-3").status.success());
+    assert_eq!(viscosity("mpa"), viscosity("si"));
+    assert_eq!(viscosity("mpa"), 2.04e-3);
+    let e = one_line_error(&run("neg", "viscosity_mpa_s = -1"), "negative");
+    assert!(
+        e.contains("fluid.viscosity_mpa_s") && e.contains("line 6"),
+        "{e}"
+    );
+    let e = one_line_error(
+        &run("both", "viscosity_mpa_s = 1\nviscosity_pa_s = 1e-3"),
+        "both",
+    );
+    assert!(e.contains("fluid.viscosity_mpa_s"), "{e}");
+}
+
 /// The study's closing line names a best model only when its rank is resolved and it is the
 /// only one that can rank first; else it names the tie. The report opens with the summary of
 /// findings, and says that reach counts first passage.

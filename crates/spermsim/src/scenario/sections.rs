@@ -43,6 +43,9 @@ pub struct HeadSection {
 pub struct FluidSection {
     /// Viscosity (Pa·s); default 1.02e-3 (saline, 25 °C).
     pub viscosity_pa_s: Option<f64>,
+    /// The same viscosity in mPa·s (the unit a biologist reads), instead of `viscosity_pa_s`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub viscosity_mpa_s: Option<f64>,
     /// Temperature (°C): saline viscosity from water's correlation.
     pub temperature_c: Option<f64>,
 }
@@ -52,6 +55,27 @@ impl FluidSection {
     /// `temperature_c` ([`crate::swim::fluid::saline_viscosity_pa_s`]), or saline at 25 °C;
     /// errors name `fluid.viscosity_pa_s` or `fluid.temperature_c`.
     pub fn fluid(&self) -> Result<Fluid> {
+        if let Some(m) = self.viscosity_mpa_s {
+            if self.viscosity_pa_s.is_some() || self.temperature_c.is_some() {
+                return Err(Error::param(
+                    "fluid.viscosity_mpa_s",
+                    m,
+                    "give one of `fluid.viscosity_mpa_s`, `fluid.viscosity_pa_s` or \
+                     `fluid.temperature_c`",
+                ));
+            }
+            // The one check and its one limit, stated in the key's own unit.
+            return Fluid::named(m * 1e-3, "fluid.viscosity_mpa_s").map_err(|_| {
+                Error::param(
+                    "fluid.viscosity_mpa_s",
+                    m,
+                    format!(
+                        "must be a positive viscosity (mPa·s), at most {:e}",
+                        MAX_VISCOSITY_PA_S * 1e3
+                    ),
+                )
+            });
+        }
         match (self.viscosity_pa_s, self.temperature_c) {
             (Some(_), Some(t)) => Err(Error::param(
                 "fluid.temperature_c",
