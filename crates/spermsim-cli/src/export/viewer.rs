@@ -346,35 +346,14 @@ impl ViewerModel {
     }
 }
 
-/// The head surface of a run's cell, as `[head]` of its resolved config describes it.
+/// The head surface of a run's cell, as `[head]` of its resolved config describes it (the
+/// scenario's own rule, [`spermsim::scenario::head_body`]).
 pub fn head_of(
     cell: &spermsim::CellParams,
     head: &spermsim::scenario::HeadSection,
     opts: &ViewerOptions,
 ) -> Result<Option<TriMesh>> {
-    use spermsim::scenario::HeadResistance;
-    let body = match head.resistance {
-        HeadResistance::Stokeslet => HeadBody::Surface,
-        HeadResistance::None => HeadBody::None,
-        HeadResistance::Sphere => HeadBody::Ellipsoid {
-            axes: DVec3::splat(head.radius_um.unwrap_or(1.0) * 1e-6),
-            centre: DVec3::ZERO,
-        },
-        HeadResistance::Exact => match head.semi_axes_um {
-            Some(a) => HeadBody::Ellipsoid {
-                axes: DVec3::from_array(a) * 1e-6,
-                centre: DVec3::ZERO,
-            },
-            None => HeadBody::Ellipsoid {
-                axes: DVec3::new(
-                    cell.head.length_um,
-                    cell.head.width_um,
-                    cell.head.thickness_um,
-                ) * 0.5e-6,
-                centre: -spermsim::geometry::cell::head_centroid_in_profile(cell)?,
-            },
-        },
-    };
+    let body = spermsim::scenario::head_body(cell, head)?;
     head_surface(cell, body, opts.head_resolution)
 }
 

@@ -494,8 +494,9 @@ impl Scenario {
     }
 }
 
-/// The head body `[head]` asks for.
-fn head_body(cell: &CellParams, head: &HeadSection) -> Result<HeadBody> {
+/// The head body `[head]` asks for (the one rule [`Scenario::build`] uses; its errors name
+/// `head.radius_um`, `head.semi_axes_um` or `head.resistance`).
+pub fn head_body(cell: &CellParams, head: &HeadSection) -> Result<HeadBody> {
     if head.radius_um.is_some() && head.resistance != HeadResistance::Sphere {
         return Err(Error::param(
             "head.radius_um",
